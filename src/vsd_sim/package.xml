@@ -1,0 +1,26 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>vsd_sim</name>
+  <version>0.1.0</version>
+  <description>MuJoCo simulation node of the paper's 7-DOF arm: publishes /clock and joint_states, applies effort commands (lockstep or real time).</description>
+  <maintainer email="vsd-maintainers@example.com">vsd maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>vsd_core</exec_depend>
+  <exec_depend>vsd_msgs</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>
