@@ -1,0 +1,34 @@
+# Production parameters of the vsd nodes, keyed by node name (ros2 run ... --ros-args
+# --params-file config/vsd.yaml). Every node also runs bare with these same defaults; this
+# file states them in one place. Units: SI (m, rad, s, N, N m). Descriptions and bounds:
+# the parameter tables in the nodes (`ros2 param describe`), summarised in the README.
+sim:
+  ros__parameters:
+    mode: lockstep              # lockstep | realtime
+    initial_state: home         # home | joints | pose
+    command_timeout: 0.5        # s (wall), lockstep: then step with timeout_policy
+    timeout_policy: hold        # hold | zero
+
+controller:
+  ros__parameters:
+    use_sim_time: true
+    kp: 400.0                   # N/m, position stiffness
+    cp: 40.0                    # N s/m, position damping
+    ko: 40.0                    # N m, orientation stiffness
+    co: 4.0                     # N m s, orientation damping
+    c0: [0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5]   # N m s, joint damping C0
+    orientation_error: quaternion             # quaternion | euler_zyx
+    gravity_compensation: true
+    saturate: true
+    effort_limits: [150.0, 150.0, 100.0, 100.0, 50.0, 50.0, 50.0]   # N m (config/arm.yaml)
+    posture_gain: 0.0           # N m/rad, 0 = the paper's law
+    state_timeout: 0.5          # s (wall)
+
+goal:
+  ros__parameters:
+    use_sim_time: true
+    world_frame: world
+    world_to_base: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]   # x y z qx qy qz qw
+    position_tolerance: 0.001   # m
+    orientation_tolerance: 0.0017453292519943296   # rad (0.1 deg)
+    settle_time: 0.5            # s of sim time

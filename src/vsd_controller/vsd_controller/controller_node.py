@@ -1,0 +1,298 @@
+"""The virtual spring-damper controller, Eq. (22), as a ROS 2 node.
+
+On every `joint_states` message (sensor_msgs/JointState, rad, rad/s) it evaluates the law of
+`vsd_controller.law` for the active set-point and publishes
+- `effort_command` (vsd_msgs/EffortCommand, N m; header.stamp = the state's stamp), and
+- `~/state` = `controller/state` (vsd_msgs/ControllerState: pose, errors, energy, torque terms).
+Set-points come on `setpoint` (geometry_msgs/PoseStamped in base_link, transient local) from
+the goal node; a set-point stamped in the future becomes active when the state's time reaches
+its stamp, so timed sequences switch at exact sim times. Until the first set-point the
+controller holds the pose it finds (or, with `wait_for_setpoint`, does not answer at all, so a
+lockstep sim does not start). A state that is malformed, non-finite, or not newer than the last
+answered one is rejected with a throttled warning and never turned into torque.
+"""
+from __future__ import annotations
+
+import array
+import bisect
+import time
+
+import numpy as np
+import rclpy
+from geometry_msgs.msg import PoseStamped
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from vsd_msgs.msg import ControllerState, EffortCommand
+
+from vsd_core import params, quaternion
+from vsd_core.arm import BASE_FRAME, JOINT_NAMES, load_description
+from vsd_core.kinematics import ArmModel
+from vsd_controller.law import VsdLaw, config_from_parameters
+
+DATA_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+# Depth 2: a late joiner gets the active set-point and the next one of a timed sequence.
+SETPOINT_QOS = QoSProfile(depth=2, reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def _positive(name, default, unit, what):
+    return params.ParamSpec(name, default, f'{what}, {unit}.', low=0.0, low_exclusive=True)
+
+
+def make_specs(desc):
+    """The controller's parameter table; defaults from the arm description where it has them."""
+    n = len(JOINT_NAMES)
+    return [
+        params.ParamSpec('arm_description', '', 'Path of the arm description YAML; empty = the installed config/arm.yaml.', read_only=True),
+        _positive('kp', 400.0, 'N/m', 'Position stiffness k_p of Eq. (22)'),
+        _positive('cp', 40.0, 'N s/m', 'Position damping c_p of Eq. (22)'),
+        _positive('ko', 40.0, 'N m', 'Orientation stiffness k_o of Eq. (22)'),
+        _positive('co', 4.0, 'N m s', 'Orientation damping c_o of Eq. (22)'),
+        params.ParamSpec('c0', [0.5] * n, 'Joint damping C0 = diag(c_1..c_7) of Eq. (22), N m s, one per joint.', low=0.0, low_exclusive=True, length=(n,)),
+        params.ParamSpec('orientation_error', 'quaternion', 'Orientation feedback: quaternion e_o = 2 eta~ eps~ (Eq. 14) or the ZYX Euler baseline of Sec. 4.2.', choices=('quaternion', 'euler_zyx')),
+        params.ParamSpec('gravity_compensation', True, 'Add g(q) to the torque (Eq. 22).'),
+        params.ParamSpec('saturate', True, 'Clip each joint torque to effort_limits.'),
+        params.ParamSpec('effort_limits', [float(v) for v in desc.effort_limit], 'Symmetric joint torque limits, N m, one per joint.', low=0.0, low_exclusive=True, length=(n,)),
+        params.ParamSpec('posture_gain', 0.0, 'Null-space posture stiffness toward the home keyframe, N m/rad (0 = off, the paper\'s law).', low=0.0, high=1e4),
+        params.ParamSpec('state_timeout', 0.5, 'Wall time without a valid joint state after which the controller reports the state stale and stops commanding, s.', low=0.0, low_exclusive=True),
+        params.ParamSpec('wait_for_setpoint', False, 'Do not answer joint states before the first set-point (a lockstep sim then waits; makes runs deterministic).'),
+        params.ParamSpec('warn_period', 1.0, 'Minimum wall time between two warnings of one kind (throttle), s.', low=0.0, high=60.0),
+    ]
+
+
+class ControllerNode(Node):
+    """The controller node. `**kwargs` go to rclpy's Node (context, parameter_overrides, ...)."""
+
+    def __init__(self, **kwargs):
+        super().__init__('controller', **kwargs)
+        self.declare_parameter('arm_description', '')
+        desc = load_description(self.get_parameter('arm_description').value or None)
+        self.specs = make_specs(desc)[1:]
+        self.p = params.declare(self, self.specs)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.model = ArmModel(desc)
+        self.law = self._make_law(self.p)
+
+        self._index = None            # state name order -> JOINT_NAMES order, cached per names
+        self._index_names = None
+        self._last_ns = -1            # stamp of the last answered state
+        self._active = None           # (x_d (3,), xi_d (4,)) or None while holding
+        self._holding = None          # the pose found at start-up
+        self._pending = []            # [(stamp_ns, x_d, xi_d)] of future set-points, sorted
+        self._last_state_wall = None
+        self._stale = False
+        self._last_warn = {}
+        self.counts = dict(answered=0, rejected_states=0, rejected_setpoints=0)
+
+        self._cmd = EffortCommand(name=list(JOINT_NAMES))
+        self._state_msg = ControllerState()
+        self._state_msg.header.frame_id = BASE_FRAME
+        self._cmd_pub = self.create_publisher(EffortCommand, 'effort_command', DATA_QOS)
+        self._state_pub = self.create_publisher(ControllerState, '~/state', DATA_QOS)
+        self.create_subscription(JointState, 'joint_states', self._on_joint_state, DATA_QOS)
+        self.create_subscription(PoseStamped, 'setpoint', self._on_setpoint, SETPOINT_QOS)
+        wall = Clock(clock_type=ClockType.STEADY_TIME)   # staleness is judged in wall time
+        self.create_timer(min(0.1, self.p['state_timeout'] / 2), self._watchdog, clock=wall)
+        self.get_logger().info(
+            f"Eq. (22) with {self.p['orientation_error']} orientation error, kp={self.p['kp']} "
+            f"cp={self.p['cp']} ko={self.p['ko']} co={self.p['co']} c0={self.p['c0']}")
+
+    # ---- parameters ------------------------------------------------------------------------
+    def _make_law(self, p):
+        gains, options = config_from_parameters(p)
+        return VsdLaw(self.model, gains, options)
+
+    def _on_set_parameters(self, changes):
+        new, reason = params.update(self.specs, self.p, changes)
+        if new is not None:
+            try:
+                law = self._make_law(new)
+            except ValueError as e:      # the law's own checks (cross-field rules)
+                new, reason = None, str(e)
+        if new is None:
+            self.get_logger().warning(f'parameter change rejected: {reason}')
+            return SetParametersResult(successful=False, reason=reason)
+        self.p, self.law = new, law
+        self.get_logger().info('parameters updated: ' + ', '.join(f'{c.name}={c.value}' for c in changes))
+        return SetParametersResult(successful=True)
+
+    # ---- set-points ------------------------------------------------------------------------
+    def _on_setpoint(self, msg):
+        """Accept a validated set-point (the goal node validated it; check again: never NaN)."""
+        if msg.header.frame_id != BASE_FRAME:
+            self._reject_setpoint(f"frame '{msg.header.frame_id}' is not {BASE_FRAME}")
+            return
+        p, o = msg.pose.position, msg.pose.orientation
+        x_d = np.array([p.x, p.y, p.z])
+        try:
+            if not np.all(np.isfinite(x_d)):
+                raise ValueError(f'non-finite position {x_d.tolist()}')
+            xi_d = quaternion.normalize(quaternion.from_xyzw((o.x, o.y, o.z, o.w)))
+        except ValueError as e:
+            self._reject_setpoint(str(e))
+            return
+        ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        keys = [k for k, _, _ in self._pending]
+        self._pending.insert(bisect.bisect_right(keys, ns), (ns, x_d, xi_d))
+
+    def _reject_setpoint(self, reason):
+        self.counts['rejected_setpoints'] += 1
+        self.get_logger().error(f'setpoint rejected: {reason}; keeping the active one')
+
+    def _activate_due(self, ns):
+        """Make the latest pending set-point whose stamp is <= the state time `ns` active."""
+        while self._pending and self._pending[0][0] <= ns:
+            _, x_d, xi_d = self._pending.pop(0)
+            self._active = (x_d, xi_d)
+
+    # ---- states ----------------------------------------------------------------------------
+    def _read_state(self, msg):
+        """(ns, q, qdot) in JOINT_NAMES order, or raise ValueError with the reason."""
+        ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        if ns <= self._last_ns:
+            kind = 'duplicate' if ns == self._last_ns else 'out-of-order'
+            raise ValueError(f'{kind} stamp t = {ns * 1e-9:.6f} s (last answered {self._last_ns * 1e-9:.6f} s)')
+        names = msg.name
+        if names != self._index_names:
+            if len(names) != len(JOINT_NAMES) or set(names) != set(JOINT_NAMES):
+                raise ValueError(f'joint names {list(names)} are not {list(JOINT_NAMES)}')
+            order = {n: i for i, n in enumerate(names)}
+            self._index = np.array([order[n] for n in JOINT_NAMES])
+            self._index_names = list(names)
+        if len(msg.position) != len(JOINT_NAMES) or len(msg.velocity) != len(JOINT_NAMES):
+            raise ValueError(f'expected {len(JOINT_NAMES)} positions and velocities, got '
+                             f'{len(msg.position)} and {len(msg.velocity)}')
+        q = np.asarray(msg.position, dtype=float)[self._index]
+        qdot = np.asarray(msg.velocity, dtype=float)[self._index]
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qdot))):
+            raise ValueError('non-finite position or velocity')
+        return ns, q, qdot
+
+    def _on_joint_state(self, msg):
+        try:
+            ns, q, qdot = self._read_state(msg)
+        except ValueError as e:
+            self.counts['rejected_states'] += 1
+            self._warn('state', f'joint_states rejected: {e}')
+            return
+        self._last_state_wall = time.monotonic()
+        if self._stale:
+            self._stale = False
+            self.get_logger().info('joint_states resumed: commanding again')
+        self._activate_due(ns)
+        if self._active is None:
+            if self.p['wait_for_setpoint']:
+                return
+            if self._holding is None:
+                x, R = self.model.forward(q)
+                self._holding = (x, quaternion.from_matrix(R))
+                self.get_logger().info(f'no set-point yet: holding the start pose x = {np.round(x, 4).tolist()} m')
+            x_d, xi_d = self._holding
+        else:
+            x_d, xi_d = self._active
+        try:
+            out = self.law.compute(q, qdot, x_d, xi_d)
+        except ValueError as e:      # defence in depth: the law never returns NaN torque
+            self.counts['rejected_states'] += 1
+            self._warn('law', f'no command for t = {ns * 1e-9:.6f} s: {e}')
+            return
+        self._last_ns = ns
+        self.counts['answered'] += 1
+        self._cmd.header.stamp = msg.header.stamp
+        self._cmd.effort = _as_array(out.tau)
+        self._cmd_pub.publish(self._cmd)
+        self._publish_state(msg.header.stamp, x_d, xi_d, out)
+
+    def _publish_state(self, stamp, x_d, xi_d, out):
+        m = self._state_msg
+        m.header.stamp = stamp
+        m.orientation_error = self.p['orientation_error']
+        m.setpoint_active = self._active is not None
+        _set_pose(m.pose, out.x, out.xi)
+        _set_pose(m.setpoint, x_d, xi_d)
+        _set_vec(m.velocity.linear, out.xdot)
+        _set_vec(m.velocity.angular, out.w)
+        _set_vec(m.e_p, out.e_p)
+        m.eta_tilde = float(out.eta_tilde)
+        _set_vec(m.eps_tilde, out.eps_tilde)
+        _set_vec(m.e_o, out.e_o)
+        m.orientation_error_angle = float(out.theta_tilde)
+        _set_vec(m.euler_zxy, out.euler_zxy)
+        _set_vec(m.euler_zyx, out.euler_zyx)
+        _set_vec(m.e_phi, out.e_phi)
+        m.jacobian_condition = float(out.jacobian_condition) if self.law.options.orientation_error == 'euler_zyx' else 0.0
+        m.energy = float(out.E)
+        m.kinetic_energy = float(out.kinetic)
+        m.position_potential = float(out.position_potential)
+        m.orientation_potential = float(out.orientation_potential)
+        m.orientation_potential_paper = float(out.orientation_potential_paper)
+        m.dissipation = float(out.D)
+        m.tau = _as_array(out.tau)
+        m.tau_position = _as_array(out.tau_position)
+        m.tau_orientation = _as_array(out.tau_orientation)
+        m.tau_damping = _as_array(out.tau_damping)
+        m.tau_gravity = _as_array(out.tau_gravity)
+        m.tau_posture = _as_array(out.tau_posture)
+        m.saturated = bool(out.saturated)
+        self._state_pub.publish(m)
+
+    def _watchdog(self):
+        if self._last_state_wall is None or self._stale:
+            return
+        silent = time.monotonic() - self._last_state_wall
+        if silent > self.p['state_timeout']:
+            self._stale = True
+            self.get_logger().warning(
+                f"joint_states stale: none for {silent:.2f} s (> state_timeout "
+                f"{self.p['state_timeout']} s); not commanding until fresh states arrive")
+
+    def _warn(self, kind, text):
+        now = time.monotonic()
+        if now - self._last_warn.get(kind, -1e9) >= self.p['warn_period']:
+            self._last_warn[kind] = now
+            self.get_logger().warning(text)
+
+
+def _as_array(v):
+    """float64[] fields take array.array('d') without a per-element type check."""
+    a = array.array('d')
+    a.frombytes(np.ascontiguousarray(v, dtype=float).tobytes())
+    return a
+
+
+def _set_vec(vec, v):
+    vec.x, vec.y, vec.z = float(v[0]), float(v[1]), float(v[2])
+
+
+def _set_pose(pose, x, xi):
+    pose.position.x, pose.position.y, pose.position.z = float(x[0]), float(x[1]), float(x[2])
+    o = pose.orientation
+    o.x, o.y, o.z, o.w = (float(c) for c in quaternion.to_xyzw(xi))
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    try:
+        node = ControllerNode()
+    except (ValueError, rclpy.exceptions.ParameterException) as e:
+        rclpy.logging.get_logger('controller').fatal(str(e))
+        rclpy.try_shutdown()
+        raise SystemExit(2)
+    from rclpy.experimental import EventsExecutor
+    executor = EventsExecutor()
+    executor.add_node(node)
+    try:
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()

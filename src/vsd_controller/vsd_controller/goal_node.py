@@ -1,0 +1,261 @@
+"""The goal node: validates goal poses and publishes the active set-point.
+
+Subscribes `goal_pose` (geometry_msgs/PoseStamped) and `controller/state` (for sim time and the
+current errors); publishes `setpoint` (PoseStamped in base_link, reliable + transient local, so
+a controller started later still gets it) and `~/status` = `goal/status` (vsd_msgs/GoalStatus).
+
+A goal is rejected, with the reason on the log and in the status, when any field is NaN/Inf, the
+quaternion is zero, the frame is neither `base_frame` nor `world_frame` (a static transform,
+identity by default), or the position is outside the arm's reach; the previous set-point stays
+active. A non-unit quaternion is normalised with a warning. A timed sequence of set-points
+(`sequence_times`, ...) plays in sim time; each is published `sequence_lookahead` s early and
+stamped with its switch time, which the controller honours exactly.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import rclpy
+from geometry_msgs.msg import PoseStamped
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from vsd_msgs.msg import ControllerState, GoalStatus
+
+from vsd_core import euler, params, quaternion
+from vsd_core.arm import BASE_FRAME, load_description, reach
+
+SETPOINT_QOS = QoSProfile(depth=2, reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
+STATE_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+
+
+SPECS = [
+    params.ParamSpec('arm_description', '', 'Path of the arm description YAML (for the reach check); empty = the installed config/arm.yaml.', read_only=True),
+    params.ParamSpec('world_frame', 'world', 'A second accepted goal frame, related to base_link by world_to_base.'),
+    params.ParamSpec('world_to_base', [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0], 'Pose of base_link in world_frame: x, y, z (m), qx, qy, qz, qw.', length=(7,)),
+    params.ParamSpec('position_tolerance', 1e-3, 'Reached when |x - x_d| stays below this, m.', low=0.0, low_exclusive=True),
+    params.ParamSpec('orientation_tolerance', math.radians(0.1), 'Reached when the angle of R_d^T R stays below this, rad.', low=0.0, low_exclusive=True),
+    params.ParamSpec('settle_time', 0.5, 'Sim time both errors must stay within tolerance before the goal counts as reached, s.', low=0.0),
+    params.ParamSpec('reach_margin', 0.0, 'Extra margin inside the arm\'s reach sphere a goal must keep, m.', low=0.0),
+    params.ParamSpec('normalize_tolerance', 1e-6, 'A quaternion whose norm differs from 1 by more than this is normalised with a warning.', low=0.0),
+    params.ParamSpec('sequence_times', [], 'Timed set-points: switch times in sim time, s, increasing (empty = none).'),
+    params.ParamSpec('sequence_positions', [], 'Timed set-points: x, y, z per switch time, m, base_link (3 per time).'),
+    params.ParamSpec('sequence_orientations_zxy_deg', [], "Timed set-points: the paper's ZXY angles per switch time, deg (3 per time).") ,
+    params.ParamSpec('sequence_lookahead', 0.5, 'Publish each timed set-point this much sim time before its switch time, s.', low=0.0, high=60.0),
+    params.ParamSpec('status_period', 0.1, 'Sim time between two goal/status messages (and on every change), s.', low=0.0, low_exclusive=True),
+]
+
+
+class GoalRejected(ValueError):
+    """The goal is unusable; the message says why."""
+
+
+class GoalNode(Node):
+    """The goal node. `**kwargs` go to rclpy's Node (context, parameter_overrides, ...)."""
+
+    def __init__(self, **kwargs):
+        super().__init__('goal', **kwargs)
+        self.p = params.declare(self, SPECS)
+        self._check_sequence(self.p)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        desc = load_description(self.p['arm_description'] or None)
+        self._reach = reach(desc)
+        self._setpoint = None          # the last accepted PoseStamped (base_link)
+        self._goal_id = 0
+        self._status = GoalStatus(status=GoalStatus.STATUS_IDLE)
+        self._status.header.frame_id = BASE_FRAME
+        self._within_since = None      # sim time (s) both errors entered tolerance
+        self._sim_time = 0.0
+        self._last_status_time = -math.inf
+        self._next_in_sequence = 0
+        self.counts = dict(accepted=0, rejected=0, normalised=0)
+        self._pub = self.create_publisher(PoseStamped, 'setpoint', SETPOINT_QOS)
+        self._status_pub = self.create_publisher(GoalStatus, '~/status', 10)
+        self.create_subscription(PoseStamped, 'goal_pose', self._on_goal, 10)
+        self.create_subscription(ControllerState, 'controller/state', self._on_state, STATE_QOS)
+        self._play_sequence(0.0)
+        self._publish_status()
+
+    # ---- validation ------------------------------------------------------------------------
+    def validate(self, msg):
+        """Return (x_d (3,), xi_d (4,) [w,x,y,z], warning) in base_link, or raise GoalRejected."""
+        p, o = msg.pose.position, msg.pose.orientation
+        x = np.array([p.x, p.y, p.z])
+        q_xyzw = np.array([o.x, o.y, o.z, o.w])
+        if not np.all(np.isfinite(x)):
+            raise GoalRejected(f'position has NaN/Inf: {x.tolist()}')
+        if not np.all(np.isfinite(q_xyzw)):
+            raise GoalRejected(f'orientation has NaN/Inf: {q_xyzw.tolist()}')
+        norm = float(np.linalg.norm(q_xyzw))
+        if norm < 1e-9:
+            raise GoalRejected('orientation is the zero quaternion')
+        warning = ''
+        if abs(norm - 1.0) > self.p['normalize_tolerance']:
+            warning = f'orientation quaternion had norm {norm:.6g}; normalised'
+        xi = quaternion.from_xyzw(q_xyzw / norm)
+        frame = msg.header.frame_id
+        if frame == BASE_FRAME:
+            pass
+        elif frame == self.p['world_frame'] and frame:
+            t = np.asarray(self.p['world_to_base'][:3])
+            xi_wb = quaternion.normalize(quaternion.from_xyzw(self.p['world_to_base'][3:]))
+            R_wb = quaternion.to_matrix(xi_wb)
+            x = R_wb.T @ (x - t)                                  # world -> base_link
+            xi = quaternion.multiply(quaternion.conjugate(xi_wb), xi)
+        elif not frame:
+            raise GoalRejected(f"empty frame_id: say '{BASE_FRAME}' or '{self.p['world_frame']}'")
+        else:
+            raise GoalRejected(f"unknown frame '{frame}': accepted are '{BASE_FRAME}' and '{self.p['world_frame']}'")
+        if not self._reach.contains(x, margin=self.p['reach_margin']):
+            raise GoalRejected(f'position {np.round(x, 4).tolist()} m is outside the reach of the arm')
+        return x, xi, warning
+
+    def submit(self, msg, activation_time=None, source='goal_pose'):
+        """Validate and, if good, publish `msg` as the set-point; return True if accepted."""
+        try:
+            x, xi, warning = self.validate(msg)
+        except GoalRejected as e:
+            self.counts['rejected'] += 1
+            self.get_logger().error(f'{source} rejected: {e}; the set-point stays unchanged')
+            # The rejection is announced once; the status then goes back to the active goal's.
+            previous = self._status.status
+            self._status.reason = str(e)
+            self._status.status = GoalStatus.STATUS_REJECTED
+            self._publish_status()
+            self._status.status = previous
+            return False
+        if warning:
+            self.counts['normalised'] += 1
+            self.get_logger().warning(f'{source}: {warning}')
+        sp = PoseStamped()
+        sp.header.frame_id = BASE_FRAME
+        t = self._sim_time if activation_time is None else max(activation_time, 0.0)
+        sp.header.stamp.sec, sp.header.stamp.nanosec = divmod(round(t * 1e9), 1_000_000_000)
+        sp.pose.position.x, sp.pose.position.y, sp.pose.position.z = (float(v) for v in x)
+        o = sp.pose.orientation
+        o.x, o.y, o.z, o.w = (float(v) for v in quaternion.to_xyzw(xi))
+        self._setpoint = sp
+        self._goal_id += 1
+        self.counts['accepted'] += 1
+        self._within_since = None
+        self._status.reason = warning
+        self._status.status = GoalStatus.STATUS_ACTIVE
+        self._pub.publish(sp)
+        self.get_logger().info(f'set-point {self._goal_id} from {source} at t = {t:.3f} s: '
+                               f'x_d = {np.round(x, 4).tolist()} m, xi_d = {np.round(xi, 4).tolist()}')
+        self._publish_status()
+        return True
+
+    def _on_goal(self, msg):
+        self.submit(msg)
+
+    # ---- sequence ----------------------------------------------------------------------
+    @staticmethod
+    def _check_sequence(p):
+        n = len(p['sequence_times'])
+        if len(p['sequence_positions']) != 3 * n or len(p['sequence_orientations_zxy_deg']) != 3 * n:
+            raise ValueError(f'invalid parameters: a sequence of {n} times needs {3 * n} '
+                             'sequence_positions and sequence_orientations_zxy_deg values')
+        if any(b <= a for a, b in zip(p['sequence_times'], p['sequence_times'][1:])):
+            raise ValueError('invalid parameters: sequence_times must increase')
+
+    def _play_sequence(self, now):
+        times = self.p['sequence_times']
+        while (self._next_in_sequence < len(times)
+               and times[self._next_in_sequence] - self.p['sequence_lookahead'] <= now):
+            i = self._next_in_sequence
+            self._next_in_sequence += 1
+            msg = PoseStamped()
+            msg.header.frame_id = BASE_FRAME
+            x = self.p['sequence_positions'][3 * i:3 * i + 3]
+            msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = x
+            xi = euler.zxy_to_quaternion(np.radians(self.p['sequence_orientations_zxy_deg'][3 * i:3 * i + 3]))
+            o = msg.pose.orientation
+            o.x, o.y, o.z, o.w = (float(v) for v in quaternion.to_xyzw(xi))
+            self.submit(msg, activation_time=times[i], source=f'sequence[{i}] (t = {times[i]} s)')
+
+    # ---- status ------------------------------------------------------------------------
+    def _on_state(self, msg):
+        t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+        self._sim_time = t
+        self._play_sequence(t)
+        if self._setpoint is None or not msg.setpoint_active:
+            return
+        sp = self._setpoint.pose
+        if (msg.setpoint.position.x, msg.setpoint.position.y, msg.setpoint.position.z) != \
+                (sp.position.x, sp.position.y, sp.position.z):
+            return   # the controller still tracks an earlier set-point (e.g. before a switch time)
+        pos_err = math.sqrt(msg.e_p.x ** 2 + msg.e_p.y ** 2 + msg.e_p.z ** 2)
+        ori_err = msg.orientation_error_angle
+        self._status.position_error, self._status.orientation_error = pos_err, ori_err
+        inside = pos_err < self.p['position_tolerance'] and ori_err < self.p['orientation_tolerance']
+        changed = False
+        if inside:
+            if self._within_since is None:
+                self._within_since = t
+            held = t - self._within_since
+            self._status.time_within_tolerance = held
+            if held >= self.p['settle_time'] and self._status.status == GoalStatus.STATUS_ACTIVE:
+                self._status.status = GoalStatus.STATUS_REACHED
+                changed = True
+                self.get_logger().info(f'set-point {self._goal_id} reached at t = {t:.3f} s '
+                                       f'(|e_p| = {pos_err:.2e} m, theta~ = {math.degrees(ori_err):.3f} deg)')
+        else:
+            self._within_since = None
+            self._status.time_within_tolerance = 0.0
+            if self._status.status == GoalStatus.STATUS_REACHED:
+                self._status.status = GoalStatus.STATUS_ACTIVE
+                changed = True
+        if changed or t - self._last_status_time >= self.p['status_period']:
+            self._publish_status()
+
+    def _publish_status(self):
+        s = self._status
+        s.header.stamp.sec, s.header.stamp.nanosec = divmod(round(self._sim_time * 1e9), 1_000_000_000)
+        s.goal_id = self._goal_id
+        if self._setpoint is not None:
+            s.setpoint = self._setpoint
+        s.position_tolerance = self.p['position_tolerance']
+        s.orientation_tolerance = self.p['orientation_tolerance']
+        self._last_status_time = self._sim_time
+        self._status_pub.publish(s)
+
+    def _on_set_parameters(self, changes):
+        new, reason = params.update(SPECS, self.p, changes)
+        if new is not None:
+            try:
+                self._check_sequence(new)
+            except ValueError as e:
+                new, reason = None, str(e)
+        if new is None:
+            self.get_logger().warning(f'parameter change rejected: {reason}')
+            return SetParametersResult(successful=False, reason=reason)
+        self.p = new
+        return SetParametersResult(successful=True)
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    try:
+        node = GoalNode()
+    except (ValueError, rclpy.exceptions.ParameterException) as e:
+        rclpy.logging.get_logger('goal').fatal(str(e))
+        rclpy.try_shutdown()
+        raise SystemExit(2)
+    from rclpy.experimental import EventsExecutor
+    executor = EventsExecutor()
+    executor.add_node(node)
+    try:
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()

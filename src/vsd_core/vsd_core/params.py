@@ -1,0 +1,158 @@
+"""Declarative parameter tables for the vsd nodes (the ros2_controllers pattern).
+
+A node lists its parameters once as `ParamSpec`s; the same table declares them (with
+descriptions and ranges, so `ros2 param describe` shows them), validates the start-up values
+(YAML or command line) and validates every runtime change. rclpy itself only checks scalar
+ranges; list lengths, enums, finiteness and cross-field rules are checked here.
+
+No rclpy import: `declare()` takes the node and uses the interface package rcl_interfaces only.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Callable, Iterable, Optional, Sequence
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    """One parameter: name, default (its Python type fixes the ROS type), description, bounds."""
+
+    name: str
+    default: Any
+    description: str
+    low: Optional[float] = None        # inclusive bound for numbers and each list element
+    high: Optional[float] = None
+    low_exclusive: bool = False        # True: value must be > low (e.g. gains)
+    choices: Optional[Sequence[str]] = None
+    length: Optional[Sequence[int]] = None   # allowed list lengths, e.g. (0, 7)
+    read_only: bool = False
+    check: Optional[Callable[[Any], Optional[str]]] = None   # extra rule -> reason or None
+
+    def validate(self, value: Any) -> Optional[str]:
+        """Return None if `value` is acceptable, else a reason naming the parameter."""
+        kind = type(self.default)
+        value = coerce(self, value)
+        if kind is list:
+            if not isinstance(value, (list, tuple)):
+                return f"{self.name}: expected a list, got {type(value).__name__}"
+            if self.length is not None and len(value) not in self.length:
+                return f"{self.name}: expected {' or '.join(map(str, self.length))} values, got {len(value)}"
+            for i, v in enumerate(value):
+                reason = self._check_number(v, f"{self.name}[{i}]")
+                if reason:
+                    return reason
+        elif kind is float:
+            reason = self._check_number(value, self.name)
+            if reason:
+                return reason
+        elif kind is int:
+            if not isinstance(value, int) or isinstance(value, bool):
+                return f"{self.name}: expected an integer, got {value!r}"
+            reason = self._check_number(value, self.name)
+            if reason:
+                return reason
+        elif not isinstance(value, kind):
+            return f"{self.name}: expected {kind.__name__}, got {value!r}"
+        if self.choices is not None and value not in self.choices:
+            return f"{self.name}: {value!r} is not one of {', '.join(self.choices)}"
+        if self.check is not None:
+            reason = self.check(value)
+            if reason:
+                return f"{self.name}: {reason}"
+        return None
+
+    def _check_number(self, v: Any, label: str) -> Optional[str]:
+        if not isinstance(v, (int, float)) or isinstance(v, bool):
+            return f"{label}: expected a number, got {v!r}"
+        if not math.isfinite(v):
+            return f"{label}: must be finite, got {v}"
+        if self.low is not None:
+            if self.low_exclusive and not v > self.low:
+                return f"{label}: must be > {self.low}, got {v}"
+            if not self.low_exclusive and v < self.low:
+                return f"{label}: must be >= {self.low}, got {v}"
+        if self.high is not None and v > self.high:
+            return f"{label}: must be <= {self.high}, got {v}"
+        return None
+
+
+def validate_all(specs: Iterable[ParamSpec], values: dict) -> list:
+    """Reasons for every invalid value in `values` (name -> value) that `specs` covers."""
+    by_name = {s.name: s for s in specs}
+    return [r for name, v in values.items() if name in by_name
+            for r in [by_name[name].validate(v)] if r]
+
+
+def declare(node, specs: Sequence[ParamSpec]) -> dict:
+    """Declare `specs` on an rclpy node; return the validated start-up values (name -> value).
+
+    Raises ValueError listing every invalid start-up value, so a bad YAML or `-p` override stops
+    the node with a clear message instead of running with it.
+    """
+    from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+
+    for s in specs:
+        text = s.description
+        if s.choices:
+            text += f" One of: {', '.join(s.choices)}."
+        if s.length:
+            text += f" Length: {' or '.join(map(str, s.length))}."
+        desc = ParameterDescriptor(description=text, read_only=s.read_only)
+        kind = type(s.default)
+        if kind in (float, int) and s.low is not None and s.high is not None and not s.low_exclusive:
+            if kind is float:
+                desc.floating_point_range = [
+                    FloatingPointRange(from_value=float(s.low), to_value=float(s.high))]
+            else:
+                desc.integer_range = [
+                    IntegerRange(from_value=int(s.low), to_value=int(s.high), step=1)]
+        if kind is list and not s.default:
+            # rclpy infers no type from []: declare a typed double[] without a value.
+            from rclpy.parameter import Parameter
+            node.declare_parameter(s.name, Parameter.Type.DOUBLE_ARRAY, desc)
+            continue
+        # Numbers are dynamically typed so `-p kp:=400` works; the table checks the value.
+        desc.dynamic_typing = kind in (float, list)
+        node.declare_parameter(s.name, [float(x) for x in s.default] if kind is list else s.default,
+                               desc)
+    values = {}
+    for s in specs:
+        try:
+            values[s.name] = coerce(s, node.get_parameter(s.name).value)
+        except Exception:   # an unset typed double[] (ParameterUninitializedException)
+            values[s.name] = []
+    errors = validate_all(specs, values)
+    if errors:
+        raise ValueError("invalid parameters: " + "; ".join(errors))
+    return values
+
+
+def update(specs: Sequence[ParamSpec], current: dict, changes) -> tuple:
+    """Validate runtime changes (objects with .name and .value) against the table.
+
+    Returns (new_values, reason): new_values is `current` with the changes applied, or None with
+    the reason when any change is invalid (then nothing changes). Names outside the table pass
+    through untouched (e.g. use_sim_time).
+    """
+    by_name = {s.name: s for s in specs}
+    new = dict(current)
+    for p in changes:
+        if p.name in by_name:
+            new[p.name] = coerce(by_name[p.name], p.value)
+    errors = validate_all(specs, {p.name: new[p.name] for p in changes if p.name in new})
+    return (None, "; ".join(errors)) if errors else (new, "")
+
+
+def coerce(spec: ParamSpec, v):
+    """A parameter value as the table's plain type: float for float specs, list for lists.
+
+    rclpy hands out arrays as array.array or numpy arrays and integers where a user typed 400
+    for a double; values that do not convert are returned as they are for validate() to name.
+    """
+    kind = type(spec.default)
+    if kind is float and isinstance(v, int) and not isinstance(v, bool):
+        return float(v)
+    if kind is list and v is not None and not isinstance(v, (str, bool, int, float)):
+        return [float(x) if isinstance(x, (int, float)) and not isinstance(x, bool) else x for x in v]
+    return v

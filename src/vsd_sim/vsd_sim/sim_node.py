@@ -1,0 +1,326 @@
+"""MuJoCo simulation of the paper's 7-DOF arm as a ROS 2 node.
+
+Publishes `/clock` and `joint_states` (position rad, velocity rad/s, applied effort N m; stamp =
+sim time), applies `effort_command` (vsd_msgs/EffortCommand, N m). The sim owns time.
+
+Modes:
+- lockstep (default): publish the state, step once the command answering it (same stamp)
+  arrives. Deterministic and as fast as the loop allows. Before the first command it
+  re-publishes the state and does not advance time; after that, if no answer comes within
+  `command_timeout` s (wall), it steps with the `timeout_policy` and says so.
+- realtime: steps at 1/timestep Hz of wall time in its own thread, zero-order hold of the
+  latest good command; publishes the real-time factor, period jitter and missed cycles on
+  `~/status`.
+Services: `~/pause` (std_srvs/SetBool), `~/step` (vsd_msgs/StepSim, while paused),
+`~/reset` (vsd_msgs/ResetSim: home keyframe, joint angles or an end-effector pose by IK).
+"""
+from __future__ import annotations
+
+import array
+import threading
+import time
+
+import numpy as np
+import rclpy
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rcl_interfaces.msg import SetParametersResult
+from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import JointState
+from std_srvs.srv import SetBool
+from vsd_msgs.msg import EffortCommand, SimStatus
+from vsd_msgs.srv import ResetSim, StepSim
+
+from vsd_core import euler, params
+from vsd_core.arm import JOINT_NAMES, load_description
+from vsd_core.kinematics import ArmModel
+from vsd_core.physics import Physics
+from vsd_sim.commands import CommandError, check_command
+
+# Reliable so a recorder gets every sample; depth so a briefly slow subscriber catches up.
+DATA_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+
+SPECS = [
+    params.ParamSpec('arm_description', '', 'Path of the arm description YAML; empty = the installed config/arm.yaml.', read_only=True),
+    params.ParamSpec('mode', 'lockstep', 'Stepping mode.', choices=('lockstep', 'realtime'), read_only=True),
+    params.ParamSpec('initial_state', 'home', "Start state: the model's home keyframe, initial_joint_positions, or the end-effector pose initial_position + initial_orientation_zxy_deg solved by inverse kinematics.", choices=('home', 'joints', 'pose'), read_only=True),
+    params.ParamSpec('initial_joint_positions', [0.0] * 7, 'Start joint angles joint1..joint7, rad (initial_state = joints).', length=(7,), read_only=True),
+    params.ParamSpec('initial_position', [0.25, -0.31, 0.1], 'Start end-effector position in base_link, m (initial_state = pose).', length=(3,), read_only=True),
+    params.ParamSpec('initial_orientation_zxy_deg', [90.0, -30.0, 0.0], "Start end-effector orientation as the paper's ZXY angles, deg (initial_state = pose).", length=(3,), read_only=True),
+    params.ParamSpec('command_timeout', 0.5, 'Lockstep: wall time to wait for the command answering a state before applying timeout_policy, s.', low=0.001, high=60.0),
+    params.ParamSpec('timeout_policy', 'hold', 'Lockstep: on a command timeout step with the last good command (hold) or with zero torque (zero).', choices=('hold', 'zero')),
+    params.ParamSpec('republish_period', 0.1, 'Lockstep: before the first command, re-publish the state this often (wall), s.', low=0.001, high=10.0),
+    params.ParamSpec('status_period', 1.0, 'Wall time between ~/status messages, s.', low=0.01, high=60.0),
+    params.ParamSpec('warn_period', 1.0, 'Minimum wall time between two warnings of one kind (throttle), s.', low=0.0, high=60.0),
+]
+
+
+class SimNode(Node):
+    """The simulator node. `**kwargs` go to rclpy's Node (context, parameter_overrides, ...)."""
+
+    def __init__(self, **kwargs):
+        super().__init__('sim', **kwargs)
+        self.p = params.declare(self, SPECS)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        desc = load_description(self.p['arm_description'] or None)
+        self.physics = Physics(desc)
+        self._kinematics = ArmModel(desc)   # for the IK of pose start/reset only
+        self._limits = np.asarray(desc.effort_limit, dtype=float)
+        self._set_initial_state()
+
+        self._tau = np.zeros(len(JOINT_NAMES))       # last good command, N m
+        self._have_command = False
+        self._paused = False
+        self._lock = threading.Lock()                 # physics is shared with the realtime thread
+        self._wall = Clock(clock_type=ClockType.STEADY_TIME)   # the sim never runs on sim time
+        self._last_warn = {}
+        self.stats = dict(steps=0, command_timeouts=0, rejected_commands=0, clamped_commands=0,
+                          missed_cycles=0, stale_commands=0)
+
+        self._state = JointState(name=list(JOINT_NAMES))
+        self._clock_msg = ClockMsg()
+        self._clock_pub = self.create_publisher(ClockMsg, '/clock', 10)
+        self._state_pub = self.create_publisher(JointState, 'joint_states', DATA_QOS)
+        self._status_pub = self.create_publisher(SimStatus, '~/status', 10)
+        self.create_subscription(EffortCommand, 'effort_command', self._on_command, DATA_QOS)
+        self.create_service(SetBool, '~/pause', self._on_pause)
+        self.create_service(StepSim, '~/step', self._on_step)
+        self.create_service(ResetSim, '~/reset', self._on_reset)
+
+        self._window = (time.monotonic(), self.physics.time)
+        self._jitter = []                              # realtime: |lateness| per step, s
+        self.create_timer(self.p['status_period'], self._publish_status, clock=self._wall)
+        self._thread = None
+        if self.p['mode'] == 'lockstep':
+            self._last_step_wall = time.monotonic()
+            self.create_timer(min(self.p['republish_period'], self.p['command_timeout']) / 2,
+                              self._lockstep_watchdog, clock=self._wall)
+        else:
+            self._running = True
+            self._thread = threading.Thread(target=self._realtime_loop, daemon=True)
+        self._publish_state()
+        if self._thread:
+            self._thread.start()
+        self.get_logger().info(
+            f"{self.p['mode']} sim of {len(JOINT_NAMES)} joints, dt = {1e3 * self.physics.timestep:g} ms, "
+            f"start '{self.p['initial_state']}' q = {np.round(self.physics.q, 4).tolist()}")
+
+    # ---- state ---------------------------------------------------------------------------
+    def _set_initial_state(self):
+        mode = self.p['initial_state']
+        if mode == 'home':
+            self.physics.reset_home()
+        elif mode == 'joints':
+            self.physics.set_state(np.asarray(self.p['initial_joint_positions']))
+        else:
+            R = euler.zxy_to_matrix(np.radians(self.p['initial_orientation_zxy_deg']))
+            q = self._kinematics.solve_ik(np.asarray(self.p['initial_position']), R)
+            self.physics.set_state(q)
+
+    def _publish_state(self):
+        """Publish /clock and joint_states for the current physics state (stamp = sim time)."""
+        ns = round(self.physics.time * 1e9)   # integer ns: stamps compare exactly
+        stamp = self._state.header.stamp
+        stamp.sec, stamp.nanosec = divmod(ns, 1_000_000_000)
+        self._clock_msg.clock = stamp
+        for field, value in (('position', self.physics.q), ('velocity', self.physics.qdot),
+                             ('effort', self.physics.applied_effort)):
+            a = array.array('d')
+            a.frombytes(value.tobytes())
+            setattr(self._state, field, a)
+        self._awaiting_ns = ns
+        self._clock_pub.publish(self._clock_msg)
+        self._state_pub.publish(self._state)
+
+    def _step(self, tau):
+        self.physics.step(tau)
+        self.stats['steps'] += 1
+
+    # ---- commands ------------------------------------------------------------------------
+    def _on_command(self, msg):
+        try:
+            tau, clamped = check_command(msg.name, msg.effort, JOINT_NAMES, self._limits)
+        except CommandError as e:
+            self.stats['rejected_commands'] += 1
+            self._warn('reject', f'effort_command rejected ({e}); keeping the last good command')
+            tau = None
+        else:
+            if clamped:
+                self.stats['clamped_commands'] += 1
+                self._warn('clamp', f'effort_command clamped to the effort limits {self._limits.tolist()} N m')
+        if self.p['mode'] == 'realtime':
+            if tau is not None:
+                self._tau = tau          # a reference swap: the realtime thread reads it whole
+            return
+        ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        if ns != self._awaiting_ns:
+            # An answer to an older state (e.g. a second controller, or one after a timeout).
+            self.stats['stale_commands'] += 1
+            self._warn('stale', f'effort_command for t = {ns * 1e-9:.3f} s ignored: waiting for t = {self._awaiting_ns * 1e-9:.3f} s')
+            return
+        if tau is not None:
+            self._tau = tau
+        if not self._have_command:
+            self.get_logger().info('first effort_command received: stepping')
+            self._have_command = True
+        if not self._paused:
+            self._advance(self._tau)
+
+    def _advance(self, tau):
+        self._step(tau)
+        self._last_step_wall = time.monotonic()
+        self._publish_state()
+
+    def _lockstep_watchdog(self):
+        if self._paused:
+            return
+        waited = time.monotonic() - self._last_step_wall
+        if not self._have_command:
+            if waited >= self.p['republish_period']:
+                self._last_step_wall = time.monotonic()
+                self._publish_state()   # no controller yet: time stands still
+            return
+        if waited >= self.p['command_timeout']:
+            self.stats['command_timeouts'] += 1
+            if self.p['timeout_policy'] == 'zero':
+                self._tau = np.zeros_like(self._tau)
+            self._warn('timeout', f"no effort_command for t = {self._awaiting_ns * 1e-9:.3f} s within "
+                                  f"{self.p['command_timeout']} s: stepping with the {self.p['timeout_policy']} policy")
+            self._advance(self._tau)
+
+    # ---- real time -----------------------------------------------------------------------
+    def _realtime_loop(self):
+        dt = self.physics.timestep
+        next_t = time.perf_counter() + dt
+        while self._running and rclpy.ok(context=self.context):
+            # Sleep most of the period, then spin the last 0.3 ms for a precise start.
+            remaining = next_t - time.perf_counter()
+            if remaining > 3e-4:
+                time.sleep(remaining - 3e-4)
+            while time.perf_counter() < next_t:
+                pass
+            late = time.perf_counter() - next_t
+            if late > dt:
+                self.stats['missed_cycles'] += 1
+                next_t = time.perf_counter()     # resynchronise rather than burst to catch up
+            self._jitter.append(late)
+            next_t += dt
+            with self._lock:
+                if not self._paused:
+                    self._step(self._tau)
+                    self._publish_state()
+
+    # ---- status, services, parameters ----------------------------------------------------
+    def _publish_status(self):
+        now, sim_t = time.monotonic(), self.physics.time
+        t0, s0 = self._window
+        self._window = (now, sim_t)
+        jitter, self._jitter = np.asarray(self._jitter), []
+        m = SimStatus(mode=self.p['mode'], paused=self._paused, steps=self.stats['steps'],
+                      sim_time=sim_t, real_time_factor=(sim_t - s0) / max(now - t0, 1e-9),
+                      missed_cycles=self.stats['missed_cycles'],
+                      command_timeouts=self.stats['command_timeouts'],
+                      rejected_commands=self.stats['rejected_commands'],
+                      clamped_commands=self.stats['clamped_commands'])
+        m.header.stamp = self._state.header.stamp
+        if jitter.size:
+            m.period_jitter_p50, m.period_jitter_p99 = np.percentile(jitter, [50, 99]).tolist()
+            m.period_jitter_max = float(jitter.max())
+        self._status_pub.publish(m)
+
+    def _on_pause(self, req, resp):
+        with self._lock:
+            self._paused = bool(req.data)
+            if not self._paused and self.p['mode'] == 'lockstep':
+                self._last_step_wall = time.monotonic()
+                self._publish_state()   # ask for the command of the current state again
+        resp.success, resp.message = True, 'paused' if self._paused else 'running'
+        self.get_logger().info(f'sim {resp.message} at t = {self.physics.time:.3f} s')
+        return resp
+
+    def _on_step(self, req, resp):
+        with self._lock:
+            if not self._paused:
+                resp.success, resp.message = False, 'step needs the sim paused (call ~/pause first)'
+            else:
+                for _ in range(req.steps):
+                    self._step(self._tau)
+                    self._publish_state()
+                resp.success, resp.message = True, f'stepped {req.steps} with the held command'
+            resp.sim_time = self.physics.time
+        return resp
+
+    def _on_reset(self, req, resp):
+        try:
+            with self._lock:
+                t = self.physics.time   # sim time never jumps back: /clock stays monotonic
+                if req.target == ResetSim.Request.TARGET_HOME:
+                    self.physics.reset_home()
+                    self.physics.set_state(self.physics.q, time=t)
+                elif req.target == ResetSim.Request.TARGET_JOINTS:
+                    q = np.asarray(req.joint_positions, dtype=float)
+                    if q.shape != (len(JOINT_NAMES),) or not np.all(np.isfinite(q)):
+                        raise ValueError(f'joint_positions must be {len(JOINT_NAMES)} finite angles, got {list(req.joint_positions)}')
+                    self.physics.set_state(q, time=t)
+                elif req.target == ResetSim.Request.TARGET_POSE:
+                    from vsd_core import quaternion
+                    o = req.pose.orientation
+                    R = quaternion.to_matrix(quaternion.normalize(quaternion.from_xyzw((o.x, o.y, o.z, o.w))))
+                    x = np.array([req.pose.position.x, req.pose.position.y, req.pose.position.z])
+                    self.physics.set_state(self._kinematics.solve_ik(x, R, self.physics.q), time=t)
+                else:
+                    raise ValueError(f'unknown target {req.target}')
+                self._tau = np.zeros_like(self._tau)
+                self._publish_state()
+        except ValueError as e:
+            resp.success, resp.message = False, str(e)
+            self.get_logger().warning(f'reset rejected: {e}')
+        else:
+            resp.success, resp.message = True, 'reset'
+        resp.joint_positions = self.physics.q.tolist()
+        return resp
+
+    def _on_set_parameters(self, changes):
+        new, reason = params.update(SPECS, self.p, changes)
+        if new is None:
+            return SetParametersResult(successful=False, reason=reason)
+        self.p = new
+        return SetParametersResult(successful=True)
+
+    def _warn(self, kind, text):
+        now = time.monotonic()
+        if now - self._last_warn.get(kind, -1e9) >= self.p['warn_period']:
+            self._last_warn[kind] = now
+            self.get_logger().warning(text)
+
+    def destroy_node(self):
+        self._running = False
+        if self._thread is not None:
+            self._thread.join(timeout=1.0)
+        return super().destroy_node()
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    try:
+        node = SimNode()
+    except ValueError as e:
+        rclpy.logging.get_logger('sim').fatal(str(e))
+        rclpy.try_shutdown()
+        raise SystemExit(2)
+    from rclpy.experimental import EventsExecutor
+    executor = EventsExecutor()
+    executor.add_node(node)
+    try:
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()
