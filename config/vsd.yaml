@@ -20,7 +20,7 @@ controller:
     orientation_error: quaternion             # quaternion | euler_zyx
     gravity_compensation: true
     saturate: true
-    effort_limits: [150.0, 150.0, 100.0, 100.0, 50.0, 50.0, 50.0]   # N m (config/arm.yaml)
+    effort_limits: [150.0, 150.0, 100.0, 100.0, 60.0, 60.0, 60.0]   # N m (config/arm.yaml)
     posture_gain: 0.0           # N m/rad, 0 = the paper's law
     state_timeout: 0.5          # s (wall)
 

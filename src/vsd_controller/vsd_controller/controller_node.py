@@ -22,12 +22,12 @@ import rclpy
 from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from vsd_msgs.msg import ControllerState, EffortCommand
 
+from vsd_controller.spin import run_node
 from vsd_core import params, quaternion
 from vsd_core.arm import BASE_FRAME, JOINT_NAMES, load_description
 from vsd_core.kinematics import ArmModel
@@ -275,24 +275,8 @@ def _set_pose(pose, x, xi):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    try:
-        node = ControllerNode()
-    except (ValueError, rclpy.exceptions.ParameterException) as e:
-        rclpy.logging.get_logger('controller').fatal(str(e))
-        rclpy.try_shutdown()
-        raise SystemExit(2)
-    from rclpy.experimental import EventsExecutor
-    executor = EventsExecutor()
-    executor.add_node(node)
-    try:
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    return run_node(ControllerNode, 'controller', args)
 
 
 if __name__ == '__main__':
-    main()
+    raise SystemExit(main())

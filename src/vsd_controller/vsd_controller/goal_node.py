@@ -19,11 +19,11 @@ import numpy as np
 import rclpy
 from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from vsd_msgs.msg import ControllerState, GoalStatus
 
+from vsd_controller.spin import run_node
 from vsd_core import euler, params, quaternion
 from vsd_core.arm import BASE_FRAME, load_description, reach
 
@@ -238,24 +238,8 @@ class GoalNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    try:
-        node = GoalNode()
-    except (ValueError, rclpy.exceptions.ParameterException) as e:
-        rclpy.logging.get_logger('goal').fatal(str(e))
-        rclpy.try_shutdown()
-        raise SystemExit(2)
-    from rclpy.experimental import EventsExecutor
-    executor = EventsExecutor()
-    executor.add_node(node)
-    try:
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    return run_node(GoalNode, 'goal', args)
 
 
 if __name__ == '__main__':
-    main()
+    raise SystemExit(main())

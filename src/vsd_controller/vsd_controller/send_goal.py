@@ -28,7 +28,8 @@ def parse_args(argv):
     ap = argparse.ArgumentParser(prog='send_goal', description=__doc__.split('\n\n')[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter,
                                  epilog='\n\n'.join(__doc__.split('\n\n')[1:]))
-    ap.add_argument('position', nargs=3, type=float, metavar=('X', 'Y', 'Z'), help='m')
+    for axis in 'xyz':
+        ap.add_argument(axis, type=float, help=f'goal position {axis}, m')
     orientation = ap.add_mutually_exclusive_group(required=True)
     orientation.add_argument('--quat', nargs=4, type=float, metavar=('QX', 'QY', 'QZ', 'QW'),
                              help='orientation quaternion in geometry_msgs order')
@@ -40,7 +41,8 @@ def parse_args(argv):
     ap.add_argument('--wait', action='store_true', help='wait until the goal is reached or rejected')
     ap.add_argument('--timeout', type=float, default=60.0, help='wall time limit of every wait, s')
     args = ap.parse_args(argv)
-    if not all(math.isfinite(v) for v in args.position + (args.quat or args.zxy)):
+    args.position = (args.x, args.y, args.z)
+    if not all(math.isfinite(v) for v in args.position + tuple(args.quat or args.zxy)):
         ap.error('position and orientation must be finite numbers')
     if args.timeout <= 0:
         ap.error('--timeout must be > 0')

@@ -35,7 +35,7 @@ from vsd_msgs.srv import ResetSim, StepSim
 
 from vsd_core import euler, params
 from vsd_core.arm import JOINT_NAMES, load_description
-from vsd_core.kinematics import ArmModel
+from vsd_core.kinematics import ArmModel, IKError
 from vsd_core.physics import Physics
 from vsd_sim.commands import CommandError, check_command
 
@@ -274,7 +274,7 @@ class SimNode(Node):
                     raise ValueError(f'unknown target {req.target}')
                 self._tau = np.zeros_like(self._tau)
                 self._publish_state()
-        except ValueError as e:
+        except (ValueError, IKError) as e:
             resp.success, resp.message = False, str(e)
             self.get_logger().warning(f'reset rejected: {e}')
         else:
@@ -303,24 +303,26 @@ class SimNode(Node):
 
 
 def main(args=None):
+    """Run the sim node (the EventsExecutor's spin() is broken in these wheels: spin_once loop)."""
+    from rclpy.experimental import EventsExecutor
     rclpy.init(args=args)
     try:
         node = SimNode()
-    except ValueError as e:
-        rclpy.logging.get_logger('sim').fatal(str(e))
+    except (ValueError, RuntimeError, rclpy.exceptions.ParameterException) as e:
+        rclpy.logging.get_logger('sim').fatal(f'cannot start: {e}')
         rclpy.try_shutdown()
-        raise SystemExit(2)
-    from rclpy.experimental import EventsExecutor
+        return 2
     executor = EventsExecutor()
     executor.add_node(node)
     try:
-        executor.spin()
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    node.destroy_node()
+    rclpy.try_shutdown()
+    return 0
 
 
 if __name__ == '__main__':
-    main()
+    raise SystemExit(main())

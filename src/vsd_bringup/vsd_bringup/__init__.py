@@ -1,0 +1,1 @@
+"""vsd_bringup: the vsd nodes together."""

@@ -1,0 +1,103 @@
+"""The vsd nodes composed in one process on one executor (ros2/examples `composed.py` style).
+
+    system = System(param_files=['config/vsd.yaml', 'config/fig2.yaml'])
+    system.run_until(5.0)          # sim time, s
+    system.close()
+
+Each node reads its own section of the parameter files (keyed by node name), exactly as
+`--ros-args --params-file` does for separate processes; `overrides` adds per-node
+`rclpy.parameter.Parameter`s on top. Tests pass `context=` for an isolated graph.
+"""
+from __future__ import annotations
+
+import gc
+import time
+
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+
+from vsd_controller.controller_node import ControllerNode
+from vsd_controller.goal_node import GoalNode
+from vsd_sim.sim_node import SimNode
+
+EXECUTORS = ('events', 'single')
+
+
+def make_executor(kind, context):
+    """`events` (rclpy.experimental.EventsExecutor, ~5x faster in lockstep) or `single`."""
+    if kind == 'events':
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor(context=context)
+    if kind == 'single':
+        return SingleThreadedExecutor(context=context)
+    raise ValueError(f'executor must be one of {EXECUTORS}, got {kind!r}')
+
+
+class System:
+    """sim + controller + goal (+ any extra nodes) in one executor."""
+
+    def __init__(self, param_files=(), overrides=None, context=None, executor='events',
+                 extra_nodes=()):
+        self.context = context
+        self._own_context = context is None
+        if self._own_context:
+            self.context = rclpy.Context()
+            rclpy.init(context=self.context)
+        overrides = overrides or {}
+        cli = ['--ros-args'] + [a for f in param_files for a in ('--params-file', str(f))]
+        kw = dict(context=self.context, cli_args=cli)
+        self.sim = SimNode(parameter_overrides=overrides.get('sim', []), **kw)
+        self.controller = ControllerNode(parameter_overrides=overrides.get('controller', []), **kw)
+        self.goal = GoalNode(parameter_overrides=overrides.get('goal', []), **kw)
+        self.nodes = [self.sim, self.controller, self.goal]
+        self.executor = make_executor(executor, self.context)
+        for node in self.nodes + list(extra_nodes):
+            self.add_node(node)
+        # Set-up garbage is frozen so the collector does not walk it during the run
+        # (DESIGN §6: 30 ms GC pauses otherwise).
+        gc.collect()
+        gc.freeze()
+
+    def add_node(self, node):
+        if node not in self.nodes:
+            self.nodes.append(node)
+        self.executor.add_node(node)
+
+    @property
+    def sim_time(self):
+        return self.sim.physics.time
+
+    def spin_until(self, condition, timeout):
+        """Spin until `condition()` or `timeout` s of wall time; return condition()."""
+        deadline = time.monotonic() + timeout
+        while not condition():
+            if time.monotonic() > deadline:
+                return condition()
+            self.executor.spin_once(timeout_sec=0.05)
+        return True
+
+    def run_until(self, t_end, timeout=600.0, progress=None):
+        """Spin until sim time reaches `t_end` s; raise TimeoutError after `timeout` s wall.
+
+        `progress(sim_time)` is called about every 0.5 s of wall time if given.
+        """
+        deadline = time.monotonic() + timeout
+        next_report = time.monotonic()
+        while self.sim.physics.time < t_end - 1e-12:
+            now = time.monotonic()
+            if now > deadline:
+                raise TimeoutError(f'sim time {self.sim.physics.time:.3f} s < {t_end} s after {timeout} s wall')
+            if progress is not None and now >= next_report:
+                progress(self.sim.physics.time)
+                next_report = now + 0.5
+            self.executor.spin_once(timeout_sec=0.05)
+        if progress is not None:
+            progress(self.sim.physics.time)
+
+    def close(self):
+        self.executor.shutdown()
+        for node in self.nodes:
+            node.destroy_node()
+        gc.unfreeze()
+        if self._own_context:
+            rclpy.try_shutdown(context=self.context)

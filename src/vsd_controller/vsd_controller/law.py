@@ -1,0 +1,334 @@
+"""The virtual spring-damper control law of the paper, Eq. (22), without ROS.
+
+``tau = -Jp^T (cp xdot + kp e_p) - Jo^T (co w + ko e_o) - C0 qdot + g(q)``
+
+with ``e_p = x - x_d`` and ``e_o = R_d (2 eta~ eps~)``. Every vector is in ``base_link``
+except ``eps~``, which Eq. (10) gives in the desired frame: ``Jo`` maps ``qdot`` to the
+base-frame angular velocity, so ``e_o`` must be rotated into the base frame before it
+meets ``Jo^T`` (left in the desired frame the arm settles at a wrong pose and the
+energy below rises).
+
+Units: m, rad, s, N, N m. Quaternions are ``[w, x, y, z]``.
+
+The Euler baseline of Sec. 4.2 replaces the orientation term by
+``-Ja^T (co phidot + ko e_phi)`` with ZYX angles ``phi``, ``e_phi = wrap(phi - phi_d)``
+and ``Ja = T(phi)^-1 Jo``; it is singular at pitch = +/-90 deg. There ``|cos(pitch)|`` is
+held at ``euler_min_cos`` so that ``T^-1`` stays finite (gains ~``1/euler_min_cos``): the
+torque saturates and ``cond(Ja)`` reports it, as a plain inverse would but without NaN.
+"""
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from vsd_core import arm, euler, quaternion
+from vsd_core.kinematics import ArmModel
+
+N_JOINTS = arm.N_JOINTS
+ORIENTATION_ERRORS = ("quaternion", "euler_zyx")
+# cond(Ja) above this is reported as ill-conditioned. Away from the singularity cond(Ja) of
+# this arm is ~2-20 (that of Jo); near it cond(T(phi)) grows as 1/|cos(pitch)|.
+ILL_CONDITIONED = 100.0
+
+# The law's parameters as the controller node declares them: name -> (default, description).
+PARAMETERS = {
+    "kp": (400.0, "position stiffness kp (N/m), > 0"),
+    "cp": (40.0, "position damping cp (N s/m), > 0"),
+    "ko": (40.0, "orientation stiffness ko (N m), > 0"),
+    "co": (4.0, "orientation damping co (N m s), > 0"),
+    "c0": ([0.5] * N_JOINTS, "joint damping C0, one per joint (N m s), > 0"),
+    "orientation_error": ("quaternion", "orientation error: 'quaternion' (Eq. (14)) or 'euler_zyx' (baseline)"),
+    "gravity_compensation": (True, "add g(q) to the torque"),
+    "saturate": (True, "clamp the torque to effort_limits"),
+    "effort_limits": ([], "torque limits per joint (N m); empty: the arm model's actuator limits"),
+    "posture_gain": (0.0, "null-space posture stiffness (N m/rad) towards 'home'; 0 = off"),
+}
+
+
+def _positive(name, value):
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        raise ValueError(f"{name} must be a number, got {value!r}")
+    value = float(value)
+    if not (math.isfinite(value) and value > 0.0):
+        raise ValueError(f"{name} must be finite and > 0, got {value!r}")
+    return value
+
+
+def _vector(name, values, positive):
+    try:
+        a = np.array(values, dtype=float).reshape(-1)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be a list of {N_JOINTS} numbers, got {values!r}") from exc
+    if a.shape != (N_JOINTS,):
+        raise ValueError(f"{name} must have {N_JOINTS} elements, got {a.size}")
+    if not np.all(np.isfinite(a)) or (positive and np.any(a <= 0.0)):
+        raise ValueError(f"{name} must be finite{' and > 0' if positive else ''}, got {a.tolist()}")
+    return tuple(a.tolist())
+
+
+@dataclass(frozen=True)
+class Gains:
+    """Stiffness and damping of Eq. (22); every value finite and > 0.
+
+    kp N/m, cp N s/m, ko N m (per unit of ``e_o = sin(theta~) u~``), co N m s,
+    C0 = diag(C0) per joint N m s (the ROS parameter ``c0``).
+    """
+
+    kp: float = 400.0
+    cp: float = 40.0
+    ko: float = 40.0
+    co: float = 4.0
+    C0: tuple = (0.5,) * N_JOINTS
+
+    def __post_init__(self):
+        for name in ("kp", "cp", "ko", "co"):
+            object.__setattr__(self, name, _positive(name, getattr(self, name)))
+        object.__setattr__(self, "C0", _vector("C0", self.C0, positive=True))
+
+
+@dataclass(frozen=True)
+class LawOptions:
+    """Variants of the law.
+
+    orientation_error: ``'quaternion'`` (the paper) or ``'euler_zyx'`` (baseline).
+    gravity_compensation: add ``g(q)``. saturate: clamp ``tau`` to ``effort_limits``
+    (N m per joint; ``None`` or empty: the model's actuator limits). posture_gain (N m/rad, 0 = off):
+    a null-space spring towards ``posture_q`` (rad; ``None``: the ``home`` keyframe),
+    which leaves the task-space wrench unchanged but is outside the energy balance.
+    euler_min_cos: the baseline's guard, the least ``|cos(pitch)|`` used in ``T(phi)^-1``.
+    """
+
+    orientation_error: str = "quaternion"
+    gravity_compensation: bool = True
+    saturate: bool = True
+    effort_limits: tuple = None
+    posture_gain: float = 0.0
+    posture_q: tuple = None
+    euler_min_cos: float = 1e-6
+
+    def __post_init__(self):
+        if self.orientation_error not in ORIENTATION_ERRORS:
+            raise ValueError(f"orientation_error must be one of {ORIENTATION_ERRORS}, got {self.orientation_error!r}")
+        for name in ("gravity_compensation", "saturate"):
+            if not isinstance(getattr(self, name), (bool, np.bool_)):
+                raise ValueError(f"{name} must be a bool, got {getattr(self, name)!r}")
+            object.__setattr__(self, name, bool(getattr(self, name)))
+        if self.effort_limits is not None and len(self.effort_limits) == 0:
+            object.__setattr__(self, "effort_limits", None)
+        if self.effort_limits is not None:
+            object.__setattr__(self, "effort_limits", _vector("effort_limits", self.effort_limits, positive=True))
+        if self.posture_q is not None:
+            object.__setattr__(self, "posture_q", _vector("posture_q", self.posture_q, positive=False))
+        if isinstance(self.posture_gain, bool) or not (
+                isinstance(self.posture_gain, (int, float, np.floating, np.integer))
+                and math.isfinite(self.posture_gain) and self.posture_gain >= 0.0):
+            raise ValueError(f"posture_gain must be finite and >= 0, got {self.posture_gain!r}")
+        object.__setattr__(self, "posture_gain", float(self.posture_gain))
+        object.__setattr__(self, "euler_min_cos", _positive("euler_min_cos", self.euler_min_cos))
+
+
+def config_from_parameters(params):
+    """``(Gains, LawOptions)`` from a flat mapping of the names in :data:`PARAMETERS`.
+
+    Missing names take their defaults; other names (the node's own) are ignored.
+    Raises ValueError naming the offending parameter.
+    """
+    def get(name):
+        return params.get(name, PARAMETERS[name][0])
+
+    gains = Gains(kp=get("kp"), cp=get("cp"), ko=get("ko"), co=get("co"), C0=get("c0"))
+    limits = get("effort_limits")
+    options = LawOptions(
+        orientation_error=get("orientation_error"),
+        gravity_compensation=get("gravity_compensation"),
+        saturate=get("saturate"),
+        effort_limits=limits,
+        posture_gain=get("posture_gain"),
+    )
+    return gains, options
+
+
+def load_config(path=None, node="controller"):
+    """``(Gains, LawOptions)`` from a ROS parameter YAML keyed by node name.
+
+    Reads ``<node>: ros__parameters:`` (also ``/<node>``, and ``/**`` as a fallback
+    underneath); default file ``vsd.yaml`` in :func:`vsd_core.arm.default_config_dir`.
+    """
+    path = Path(path) if path is not None else arm.default_config_dir() / "vsd.yaml"
+    with open(path, encoding="utf-8") as f:
+        doc = yaml.safe_load(f) or {}
+    params = {}
+    for key in ("/**", node, "/" + node.lstrip("/")):
+        section = doc.get(key)
+        if isinstance(section, dict):
+            params.update(section.get("ros__parameters") or {})
+    return config_from_parameters(params)
+
+
+@dataclass(slots=True)
+class LawOutput:
+    """One evaluation of the law. Frames: base_link unless stated; units SI."""
+
+    tau: np.ndarray                 # (7,) N m, command (saturated if options.saturate)
+    tau_position: np.ndarray        # (7,) -Jp^T (cp xdot + kp e_p)
+    tau_orientation: np.ndarray     # (7,) -Jo^T (co w + ko e_o), or the Euler baseline's
+    tau_damping: np.ndarray         # (7,) -C0 qdot
+    tau_gravity: np.ndarray         # (7,) g(q) (zero without gravity compensation)
+    tau_posture: np.ndarray         # (7,) null-space posture term (zero when off)
+    x: np.ndarray                   # (3,) m, end-effector position
+    xi: np.ndarray                  # (4,) end-effector quaternion [w, x, y, z], w >= 0
+    e_p: np.ndarray                 # (3,) m, x - x_d, Eq. (16)
+    xdot: np.ndarray                # (3,) m/s, Jp qdot
+    w: np.ndarray                   # (3,) rad/s, Jo qdot
+    eta_tilde: float                # scalar part of xi~ = xi_d^* xi, Eq. (10)
+    eps_tilde: np.ndarray           # (3,) vector part of xi~, DESIRED frame
+    e_o: np.ndarray                 # (3,) R_d 2 eta~ eps~: Eq. (14) rotated to the base frame
+    theta_tilde: float              # rad in [0, pi], angle of the orientation error, Eq. (2)
+    euler_zxy: np.ndarray           # (3,) rad, ZXY angles (a, b, c) of the current pose
+    euler_zyx: np.ndarray           # (3,) rad, ZYX angles (yaw, pitch, roll) of the current pose
+    e_phi: np.ndarray               # (3,) rad, wrap(zyx - zyx_d), the baseline's error
+    E: float                        # J, kinetic + position_potential + orientation_potential
+    kinetic: float                  # J, 1/2 qdot^T H qdot
+    position_potential: float       # J, 1/2 kp |e_p|^2
+    orientation_potential: float    # J, 2 ko (1 - eta~^2), the potential of ko e_o
+    orientation_potential_paper: float  # J, 1/2 ko (1 - eta~^2) as printed in Eq. (28)
+    D: float                        # W, qdot^T C0 qdot + cp |xdot|^2 + co |w|^2 (|phidot|^2 for Euler)
+    saturated: bool                 # some |tau| exceeded its limit (clamped if options.saturate)
+    jacobian_condition: float       # cond(Ja) in euler_zyx mode, NaN in quaternion mode
+    ill_conditioned: bool           # jacobian_condition > ILL_CONDITIONED
+
+
+class VsdLaw:
+    """Evaluates Eq. (22) for one state and set-point.
+
+    ``model`` is the law's own :class:`vsd_core.kinematics.ArmModel` (default: built
+    from the default arm description); do not share it with other code.
+    """
+
+    def __init__(self, model=None, gains=None, options=None):
+        self.arm = model if model is not None else ArmModel()
+        self.gains = gains if gains is not None else Gains()
+        self.options = options if options is not None else LawOptions()
+        limits = self.options.effort_limits
+        forcerange = self.arm.model.actuator_forcerange
+        self.effort_limits = np.array(forcerange[:, 1] if limits is None else limits, dtype=float)
+        self._limits = self.effort_limits.tolist()
+        posture = self.options.posture_q
+        self.posture_q = np.array(self.arm.home if posture is None else posture, dtype=float)
+        self._C0 = np.array(self.gains.C0)
+        self._euler = self.options.orientation_error == "euler_zyx"
+        self._zeros = np.zeros(N_JOINTS)
+        self._eye7 = np.eye(N_JOINTS)
+        self._setpoint_key = None
+        self._setpoint_cache = None
+
+    def _setpoint_terms(self, xi_d):
+        """``R_d`` and the ZYX angles of ``xi_d``, recomputed only when it changes."""
+        key = xi_d.tolist()
+        if key != self._setpoint_key:
+            R_d = quaternion.to_matrix(xi_d)
+            self._setpoint_cache = (R_d, euler.matrix_to_zyx(R_d).tolist())
+            self._setpoint_key = key
+        return self._setpoint_cache
+
+    @staticmethod
+    def _checked(name, value, n):
+        a = np.asarray(value, dtype=float)
+        if a.shape != (n,):
+            raise ValueError(f"{name} must have shape ({n},), got {a.shape}")
+        # One dot product catches NaN and Inf; the elementwise test only runs on failure.
+        if not math.isfinite(a.dot(a)):
+            bad = "NaN or Inf" if not np.all(np.isfinite(a)) else "values too large"
+            raise ValueError(f"{name} contains {bad}: {a.tolist()}")
+        return a
+
+    def compute(self, q, qdot, x_d, xi_d):
+        """Torque and its terms for joint state ``q`` (7,) rad, ``qdot`` (7,) rad/s and the
+        set-point ``x_d`` (3,) m, ``xi_d`` (4,) ``[w, x, y, z]`` (normalised here).
+
+        Raises ValueError naming the argument for a wrong shape, NaN/Inf or a zero quaternion.
+        """
+        q = self._checked("q", q, N_JOINTS)
+        qdot = self._checked("qdot", qdot, N_JOINTS)
+        x_d = self._checked("x_d", x_d, 3)
+        xi_d = self._checked("xi_d", xi_d, 4)
+        n2 = float(xi_d.dot(xi_d))
+        if n2 < 1e-24:
+            raise ValueError("xi_d is a zero quaternion")
+        if abs(n2 - 1.0) > 1e-12:
+            xi_d = xi_d / math.sqrt(n2)
+        gains, options = self.gains, self.options
+        kp, cp, ko, co = gains.kp, gains.cp, gains.ko, gains.co
+
+        model = self.arm.update(q)
+        Jp, Jo = model.Jp, model.Jo
+        x = model.x.copy()
+        R = model.R.copy()
+        v = model.J.dot(qdot)
+        xdot, w = v[:3], v[3:]                               # xdot = Jp qdot, w = Jo qdot
+
+        e_p = x - x_d                                        # Eq. (16)
+        xi = quaternion.from_matrix(R)                       # Eq. (4)
+        xi_tilde = quaternion.error(xi_d, xi)                # Eq. (10)/(11)
+        eta_tilde = float(xi_tilde[0])
+        eps_tilde = xi_tilde[1:]
+        R_d, zyx_d = self._setpoint_terms(xi_d)
+        e_o = R_d.dot(quaternion.orientation_error(xi_tilde))  # Eq. (14), desired -> base frame
+
+        tau_position = -(cp * xdot + kp * e_p).dot(Jp)      # Eq. (22), -Jp^T (cp xdot + kp e_p)
+        tau_damping = -self._C0 * qdot                       # Eq. (22), -C0 qdot
+        tau_gravity = model.g.copy() if options.gravity_compensation else self._zeros.copy()  # Eq. (22), g(q)
+
+        euler_zyx = euler.matrix_to_zyx(R)
+        e_phi = np.array([euler.wrap(a - b) for a, b in zip(euler_zyx.tolist(), zyx_d)])
+        if self._euler:
+            T_inv = euler.zyx_rate_matrix_inverse(euler_zyx, options.euler_min_cos)  # guarded T(phi)^-1
+            Ja = T_inv.dot(Jo)                               # analytical Jacobian
+            phidot = Ja.dot(qdot)
+            tau_orientation = -(co * phidot + ko * e_phi).dot(Ja)  # -Ja^T (co phidot + ko e_phi), Sec. 4.2
+            s = np.linalg.svd(Ja, compute_uv=False)
+            jacobian_condition = float(s[0] / s[-1]) if s[-1] > 0.0 else math.inf
+            rate_dissipation = co * float(phidot.dot(phidot))
+        else:
+            tau_orientation = -(co * w + ko * e_o).dot(Jo)   # Eq. (22), -Jo^T (co w + ko e_o)
+            jacobian_condition = math.nan
+            rate_dissipation = co * float(w.dot(w))
+
+        if options.posture_gain > 0.0:
+            J = model.J
+            N = self._eye7 - np.linalg.pinv(J) @ J           # null-space projector of J
+            tau_posture = N @ (-options.posture_gain * (q - self.posture_q))
+        else:
+            tau_posture = self._zeros.copy()
+
+        tau = tau_position + tau_orientation + tau_damping + tau_gravity + tau_posture  # Eq. (22)
+        limits = self.effort_limits
+        saturated = any(abs(t) > lim for t, lim in zip(tau.tolist(), self._limits))
+        if saturated and options.saturate:
+            tau = np.minimum(np.maximum(tau, -limits), limits)
+
+        kinetic = 0.5 * float(qdot.dot(model.H.dot(qdot)))  # Eq. (28), kinetic energy
+        position_potential = 0.5 * kp * float(e_p.dot(e_p))  # Eq. (28), position potential
+        one_minus_eta2 = float(eps_tilde.dot(eps_tilde))    # = 1 - eta~^2, without cancellation near 0
+        orientation_potential = 2.0 * ko * one_minus_eta2   # potential of ko e_o (DESIGN §1)
+        D = (float(self._C0.dot(qdot * qdot)) + cp * float(xdot.dot(xdot))
+             + rate_dissipation)                            # Eq. (25b), D = -dE/dt
+
+        return LawOutput(
+            tau=tau, tau_position=tau_position, tau_orientation=tau_orientation,
+            tau_damping=tau_damping, tau_gravity=tau_gravity, tau_posture=tau_posture,
+            x=x, xi=xi, e_p=e_p, xdot=xdot, w=w,
+            eta_tilde=eta_tilde, eps_tilde=eps_tilde, e_o=e_o,
+            theta_tilde=quaternion.angle(xi_tilde),
+            euler_zxy=euler.matrix_to_zxy(R), euler_zyx=euler_zyx, e_phi=e_phi,
+            E=kinetic + position_potential + orientation_potential,  # Eq. (28) with 2 ko
+            kinetic=kinetic, position_potential=position_potential,
+            orientation_potential=orientation_potential,
+            orientation_potential_paper=0.5 * ko * one_minus_eta2,  # Eq. (28) as printed
+            D=D, saturated=saturated,
+            jacobian_condition=jacobian_condition,
+            ill_conditioned=bool(jacobian_condition > ILL_CONDITIONED),
+        )

@@ -1,0 +1,73 @@
+"""A small MuJoCo stepper for the arm: the one physics both the sim node and the
+closed-loop runner use, so that their trajectories are bit-identical.
+
+Joint torques go through the motor actuators, which clamp them to the effort limits.
+Everything is in ``base_link`` and SI units (rad, rad/s, N m, s).
+"""
+
+import mujoco
+import numpy as np
+
+from vsd_core import arm
+
+
+class Physics:
+    """Owns an ``MjModel``/``MjData`` of the arm and advances it one timestep per call."""
+
+    def __init__(self, desc=None, model=None):
+        self.desc = desc if desc is not None else (None if model is not None else arm.load_description())
+        self.model = model if model is not None else arm.build_model(self.desc)
+        self.data = mujoco.MjData(self.model)
+        self.nv = self.model.nv
+        self._home = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_KEY, arm.HOME_KEY)
+        self.reset_home()
+
+    @property
+    def timestep(self):
+        """Integration step (s)."""
+        return float(self.model.opt.timestep)
+
+    def reset_home(self):
+        """Go to the ``home`` keyframe at rest, time 0, zero torque."""
+        mujoco.mj_resetDataKeyframe(self.model, self.data, self._home)
+        mujoco.mj_forward(self.model, self.data)
+
+    def set_state(self, q, qdot=None, time=None):
+        """Set joint angles (7,) rad, velocities (7,) rad/s (default 0) and optionally time (s)."""
+        q = np.asarray(q, dtype=float)
+        qdot = np.zeros(self.nv) if qdot is None else np.asarray(qdot, dtype=float)
+        if q.shape != (self.nv,) or qdot.shape != (self.nv,):
+            raise ValueError(f"q and qdot must have shape ({self.nv},)")
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qdot))):
+            raise ValueError("q and qdot must be finite")
+        self.data.qpos[:] = q
+        self.data.qvel[:] = qdot
+        self.data.ctrl[:] = 0.0
+        if time is not None:
+            self.data.time = float(time)
+        mujoco.mj_forward(self.model, self.data)
+
+    def step(self, tau):
+        """Apply joint torques ``tau`` (7,) N m (zero-order hold, clamped) for one timestep."""
+        self.data.ctrl[:] = tau
+        mujoco.mj_step(self.model, self.data)
+
+    @property
+    def time(self):
+        """Simulation time (s)."""
+        return float(self.data.time)
+
+    @property
+    def q(self):
+        """Joint angles (7,) rad (a copy)."""
+        return self.data.qpos.copy()
+
+    @property
+    def qdot(self):
+        """Joint velocities (7,) rad/s (a copy)."""
+        return self.data.qvel.copy()
+
+    @property
+    def applied_effort(self):
+        """Torques (7,) N m the actuators applied in the last step, after clamping (a copy)."""
+        return self.data.actuator_force.copy()

@@ -1,0 +1,287 @@
+"""The node set over real DDS topics: sim, controller and goal nodes, in one process and as
+separate processes, driven by goals; runtime parameters and goal validation."""
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import rclpy
+from geometry_msgs.msg import PoseStamped
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from vsd_msgs.msg import ControllerState, GoalStatus
+
+from vsd_bringup.system import System
+from vsd_core import euler, quaternion
+from vsd_core.kinematics import ArmModel
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+CONFIG = os.path.join(REPO, 'config')
+INSTALL = os.path.join(REPO, 'ros2_ws', 'install')
+PRODUCTION = [os.path.join(CONFIG, 'vsd.yaml')]
+FIG2 = PRODUCTION + [os.path.join(CONFIG, 'fig2.yaml')]
+X_TARGET = np.array([0.35, -0.31, 0.3])
+R_TARGET = euler.zxy_to_matrix(np.radians([90.0, 25.0, 0.0]))
+SETPOINT_QOS = QoSProfile(depth=2, reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def pose_error(x, R):
+    """(|x - x_target| m, angle of R_target^T R deg)."""
+    c = (np.trace(R_TARGET.T @ R) - 1.0) / 2.0
+    return float(np.linalg.norm(x - X_TARGET)), math.degrees(math.acos(max(-1.0, min(1.0, c))))
+
+
+class Collector:
+    """A test-side node that keeps every message of the topics it is given."""
+
+    def __init__(self, context, topics):
+        self.node = rclpy.create_node('collector', context=context)
+        self.msgs = {}
+        for topic, msg_type in topics.items():
+            self.msgs[topic] = []
+            qos = SETPOINT_QOS if topic == 'setpoint' else QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+            self.node.create_subscription(msg_type, topic, self.msgs[topic].append, qos)
+
+
+def run_fig2(context, t_end, overrides=None):
+    """Fig. 2 scenario through the nodes in one process; return (system, collector)."""
+    system = System(param_files=FIG2, context=context, overrides=overrides)
+    col = Collector(context, {'joint_states': JointState, 'controller/state': ControllerState})
+    system.add_node(col.node)
+    system.run_until(t_end, timeout=120.0)
+    return system, col
+
+
+def test_fig2_converges_in_one_process_with_production_yaml(context):
+    system, col = run_fig2(context, 5.0)
+    # Messages still in flight when the loop stopped are spun in, so none is missed below.
+    steps = system.sim.stats['steps']
+    system.spin_until(lambda: len(col.msgs['controller/state']) >= steps, 5.0)
+    system.close()
+    states = col.msgs['controller/state']
+    assert len(states) >= 5000
+    last = states[-1]
+    e_p = math.sqrt(last.e_p.x ** 2 + last.e_p.y ** 2 + last.e_p.z ** 2)
+    assert e_p < 1e-3 and math.degrees(last.orientation_error_angle) < 0.1
+    # The controller's own numbers agree with an independent look at joint_states.
+    js = col.msgs['joint_states'][-1]
+    x, R = ArmModel().forward(np.array(js.position))
+    err_p, err_o = pose_error(x, R)
+    assert err_p < 1e-3 and err_o < 0.1
+    # Corrected Eq. (28): E never rises from one state to the next (relative 1e-9).
+    E = np.array([s.energy for s in states])
+    assert E[0] > 1.0, 'the move must start with stored energy, or the check proves nothing'
+    assert np.max(np.diff(E)) <= 1e-9 * E[0]
+    assert E[-1] < 1e-3 * E[0]
+    # Published terms add up.
+    s = states[len(states) // 3]
+    assert s.energy == pytest.approx(s.kinetic_energy + s.position_potential + s.orientation_potential)
+
+
+def test_lockstep_is_deterministic():
+    """Two runs of the same scenario give bit-identical joint_states."""
+    runs = []
+    for _ in range(2):
+        ctx = rclpy.Context()
+        rclpy.init(context=ctx)
+        try:
+            system, col = run_fig2(ctx, 1.0)
+            system.close()
+        finally:
+            rclpy.try_shutdown(context=ctx)
+        runs.append([(m.header.stamp.sec, m.header.stamp.nanosec, tuple(m.position), tuple(m.velocity),
+                      tuple(m.effort)) for m in col.msgs['joint_states']])
+    n = min(len(runs[0]), len(runs[1]))
+    assert n >= 1000
+    assert runs[0][:n] == runs[1][:n]
+    # Consecutive stamps 1 ms apart: no step skipped or repeated.
+    ns = [s * 10**9 + n_ for s, n_, *_ in runs[0][:n]]
+    assert set(np.diff(ns)) == {1_000_000}
+
+
+def _start(pkg, exe, *args):
+    path = os.path.join(INSTALL, pkg, 'lib', pkg, exe)
+    return subprocess.Popen([path, *args], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True, env=os.environ.copy())
+
+
+def _stop(procs):
+    for p in procs:
+        if p.poll() is None:
+            p.send_signal(signal.SIGINT)
+    outputs = []
+    for p in procs:
+        try:
+            out, _ = p.communicate(timeout=10)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            out, _ = p.communicate()
+        outputs.append(out)
+    return outputs
+
+
+def test_multiprocess_send_goal_converges(context, executor, spin):
+    """The three executables as processes on loopback; a goal from send_goal is reached."""
+    ros = ['--ros-args', '--params-file', PRODUCTION[0]]
+    start = ['-p', 'initial_state:=pose', '-p', 'initial_position:=[0.25, -0.31, 0.1]',
+             '-p', 'initial_orientation_zxy_deg:=[90.0, -30.0, 0.0]']
+    procs = [_start('vsd_sim', 'sim_node', *ros, *start),
+             _start('vsd_controller', 'controller_node', *ros),
+             _start('vsd_controller', 'goal_node', *ros)]
+    try:
+        col = Collector(context, {'joint_states': JointState})
+        executor.add_node(col.node)
+        assert spin(executor, lambda: len(col.msgs['joint_states']) > 10, 30.0), 'no joint_states'
+        goal = subprocess.run([os.path.join(INSTALL, 'vsd_controller', 'lib', 'vsd_controller', 'send_goal'),
+                               '0.35', '-0.31', '0.3', '--zxy', '90', '25', '0', '--wait', '--timeout', '120'],
+                              capture_output=True, text=True, timeout=150, env=os.environ.copy())
+        assert goal.returncode == 0, goal.stdout + goal.stderr
+        assert 'reached' in goal.stdout + goal.stderr
+        # Drain what queued up during the move, then judge the newest state.
+        spin(executor, lambda: False, 1.0)
+        col.msgs['joint_states'].clear()
+        assert spin(executor, lambda: len(col.msgs['joint_states']) > 100, 10.0)
+        js = col.msgs['joint_states'][-1]
+        err_p, err_o = pose_error(*ArmModel().forward(np.array(js.position)))
+        assert err_p < 1e-3 and err_o < 0.1
+        assert max(abs(v) for v in js.velocity) < 1e-2
+    finally:
+        outputs = _stop(procs)
+    for p, out in zip(procs, outputs):
+        assert p.returncode in (0, -signal.SIGINT), out
+        assert 'Traceback' not in out, out
+
+
+def _set(executor, spin, client, params):
+    future = client.set_parameters(params)
+    assert spin(executor, future.done, 10.0)
+    return future.result().results
+
+
+def test_runtime_parameters_take_effect_or_are_rejected(context):
+    from rclpy.parameter_client import AsyncParameterClient
+    system, col = run_fig2(context, 0.2)
+    ctl = system.controller
+    node = rclpy.create_node('param_test', context=context)
+    system.add_node(node)
+    client = AsyncParameterClient(node, 'controller')
+    assert system.spin_until(lambda: client.services_are_ready(), 10.0)
+    spin = lambda ex, cond, t: system.spin_until(cond, t)  # noqa: E731
+
+    [ok] = _set(system.executor, spin, client, [Parameter('kp', value=800.0)])
+    assert ok.successful
+    assert ctl.law.gains.kp == 800.0 and ctl.p['kp'] == 800.0
+    col.msgs['controller/state'].clear()
+    system.run_until(system.sim_time + 0.05)
+    s = col.msgs['controller/state'][-1]
+    e2 = s.e_p.x ** 2 + s.e_p.y ** 2 + s.e_p.z ** 2
+    assert s.position_potential == pytest.approx(0.5 * 800.0 * e2)   # the new kp is in use
+
+    for bad, word in [(Parameter('kp', value=-1.0), 'kp'), (Parameter('ko', value=float('nan')), 'ko'),
+                      (Parameter('c0', value=[0.5] * 6), 'c0'),
+                      (Parameter('c0', value=[0.5] * 6 + [float('inf')]), 'c0'),
+                      (Parameter('orientation_error', value='rodrigues'), 'orientation_error')]:
+        [res] = _set(system.executor, spin, client, [bad])
+        assert not res.successful and word in res.reason, (bad.name, res.reason)
+    assert ctl.law.gains.kp == 800.0 and ctl.p['kp'] == 800.0
+    assert ctl.p['orientation_error'] == 'quaternion' and list(ctl.law.gains.C0) == [0.5] * 7
+    [ok] = _set(system.executor, spin, client, [Parameter('orientation_error', value='euler_zyx')])
+    assert ok.successful and ctl.law.options.orientation_error == 'euler_zyx'
+    system.close()
+
+
+def _goal(x, q_xyzw, frame='base_link'):
+    m = PoseStamped()
+    m.header.frame_id = frame
+    m.pose.position.x, m.pose.position.y, m.pose.position.z = x
+    m.pose.orientation.x, m.pose.orientation.y, m.pose.orientation.z, m.pose.orientation.w = q_xyzw
+    return m
+
+
+GOOD_Q = tuple(quaternion.to_xyzw(euler.zxy_to_quaternion(np.radians([90.0, 25.0, 0.0]))))
+NAN = float('nan')
+INF = float('inf')
+BAD_GOALS = {
+    'nan position': _goal((NAN, -0.31, 0.3), GOOD_Q),
+    'inf position': _goal((0.35, INF, 0.3), GOOD_Q),
+    'nan orientation': _goal((0.35, -0.31, 0.3), (NAN, 0.0, 0.0, 1.0)),
+    'inf orientation': _goal((0.35, -0.31, 0.3), (0.0, 0.0, -INF, 1.0)),
+    'zero quaternion': _goal((0.35, -0.31, 0.3), (0.0, 0.0, 0.0, 0.0)),
+    'unknown frame': _goal((0.35, -0.31, 0.3), GOOD_Q, frame='map'),
+    'empty frame': _goal((0.35, -0.31, 0.3), GOOD_Q, frame=''),
+    'out of reach': _goal((1.5, -0.31, 0.3), GOOD_Q),
+}
+
+
+@pytest.fixture
+def goal_rig(context, executor, spin):
+    """A goal node (world 0.1 m below base_link) plus a test node that sends and listens."""
+    from vsd_controller.goal_node import GoalNode
+    goal = GoalNode(context=context, cli_args=['--ros-args', '--params-file', PRODUCTION[0]],
+                    parameter_overrides=[Parameter('world_to_base', value=[0.0, 0.0, 0.1, 0.0, 0.0, 0.0, 1.0])])
+    col = Collector(context, {'setpoint': PoseStamped, 'goal/status': GoalStatus})
+    pub = col.node.create_publisher(PoseStamped, 'goal_pose', 10)
+    for n in (goal, col.node):
+        executor.add_node(n)
+    assert spin(executor, lambda: pub.get_subscription_count() > 0, 10.0)
+
+    def send(msg, expect):
+        """Publish `msg`; wait for `expect` = 'setpoint' or 'rejected'."""
+        n_sp, n_st = len(col.msgs['setpoint']), len(col.msgs['goal/status'])
+        pub.publish(msg)
+        if expect == 'setpoint':
+            assert spin(executor, lambda: len(col.msgs['setpoint']) > n_sp, 10.0)
+        else:
+            assert spin(executor, lambda: any(s.status == GoalStatus.STATUS_REJECTED
+                                              for s in col.msgs['goal/status'][n_st:]), 10.0)
+        return [s for s in col.msgs['goal/status'][n_st:]]
+
+    yield goal, col, send
+    goal.destroy_node()
+
+
+def test_goal_validation_keeps_the_setpoint(goal_rig, executor, spin):
+    goal, col, send = goal_rig
+    send(_goal((0.35, -0.31, 0.3), GOOD_Q), 'setpoint')
+    good = col.msgs['setpoint'][-1]
+    assert good.header.frame_id == 'base_link'
+    for case, msg in BAD_GOALS.items():
+        statuses = send(msg, 'rejected')
+        reason = [s.reason for s in statuses if s.status == GoalStatus.STATUS_REJECTED][0]
+        assert reason, case
+        assert len(col.msgs['setpoint']) == 1, f'{case}: a set-point was published'
+        assert goal._setpoint == good, f'{case}: the set-point changed'
+        assert goal.counts['accepted'] == 1
+    assert goal.counts['rejected'] == len(BAD_GOALS)
+    # Nothing arrives late either.
+    spin(executor, lambda: False, 0.3)
+    assert len(col.msgs['setpoint']) == 1
+
+
+def test_goal_normalises_and_transforms(goal_rig, executor, spin):
+    goal, col, send = goal_rig
+    send(_goal((0.35, -0.31, 0.3), tuple(2.0 * c for c in GOOD_Q)), 'setpoint')
+    o = col.msgs['setpoint'][-1].pose.orientation
+    assert np.allclose([o.x, o.y, o.z, o.w], GOOD_Q, atol=1e-12)
+    assert goal.counts['normalised'] == 1
+    assert spin(executor, lambda: any('normalised' in s.reason for s in col.msgs['goal/status']), 5.0)
+    send(_goal((0.35, -0.31, 0.4), GOOD_Q, frame='world'), 'setpoint')
+    sp = col.msgs['setpoint'][-1]
+    assert sp.header.frame_id == 'base_link'
+    assert np.allclose([sp.pose.position.x, sp.pose.position.y, sp.pose.position.z], [0.35, -0.31, 0.3])
+
+
+def test_send_goal_usage_errors():
+    exe = os.path.join(INSTALL, 'vsd_controller', 'lib', 'vsd_controller', 'send_goal')
+    for args in ([], ['0.3', '0.1'], ['0.3', '0.1', '0.2'], ['a', 'b', 'c', '--zxy', '0', '0', '0'],
+                 ['0.3', '0.1', '0.2', '--zxy', '0', '0', '0', '--quat', '0', '0', '0', '1'],
+                 ['0.3', 'nan', '0.2', '--zxy', '0', '0', '0']):
+        r = subprocess.run([exe, *args], capture_output=True, text=True, timeout=30)
+        assert r.returncode == 2, (args, r.stdout, r.stderr)
+        assert 'usage: send_goal' in r.stderr, (args, r.stderr)
