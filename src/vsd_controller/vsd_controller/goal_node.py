@@ -1,7 +1,7 @@
 """The goal node: validates goal poses and publishes the active set-point.
 
-Subscribes `goal_pose` (geometry_msgs/PoseStamped) and `controller/state` (for sim time and the
-current errors); publishes `setpoint` (PoseStamped in base_link, reliable + transient local, so
+Subscribes `goal_pose` (geometry_msgs/PoseStamped) and `joint_states` (sim time, and the pose
+by forward kinematics, for the status); publishes `setpoint` (PoseStamped in base_link, reliable + transient local, so
 a controller started later still gets it) and `~/status` = `goal/status` (vsd_msgs/GoalStatus).
 
 A goal is rejected, with the reason on the log and in the status, when any field is NaN/Inf, the
@@ -21,11 +21,13 @@ from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from vsd_msgs.msg import ControllerState, GoalStatus
+from sensor_msgs.msg import JointState
+from vsd_msgs.msg import GoalStatus
 
 from vsd_controller.spin import run_node
 from vsd_core import euler, params, quaternion
-from vsd_core.arm import BASE_FRAME, load_description, reach
+from vsd_core.arm import BASE_FRAME, JOINT_NAMES, load_description, reach
+from vsd_core.kinematics import ArmModel
 
 SETPOINT_QOS = QoSProfile(depth=2, reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -63,6 +65,9 @@ class GoalNode(Node):
         self.add_on_set_parameters_callback(self._on_set_parameters)
         desc = load_description(self.p['arm_description'] or None)
         self._reach = reach(desc)
+        self._model = ArmModel(desc)    # forward kinematics of the measured state
+        self._setpoint_R = None
+        self._setpoint_t = 0.0         # sim time the set-point becomes active, s
         self._setpoint = None          # the last accepted PoseStamped (base_link)
         self._goal_id = 0
         self._status = GoalStatus(status=GoalStatus.STATUS_IDLE)
@@ -75,7 +80,7 @@ class GoalNode(Node):
         self._pub = self.create_publisher(PoseStamped, 'setpoint', SETPOINT_QOS)
         self._status_pub = self.create_publisher(GoalStatus, '~/status', 10)
         self.create_subscription(PoseStamped, 'goal_pose', self._on_goal, 10)
-        self.create_subscription(ControllerState, 'controller/state', self._on_state, STATE_QOS)
+        self.create_subscription(JointState, 'joint_states', self._on_state, STATE_QOS)
         self._play_sequence(0.0)
         self._publish_status()
 
@@ -138,6 +143,8 @@ class GoalNode(Node):
         o = sp.pose.orientation
         o.x, o.y, o.z, o.w = (float(v) for v in quaternion.to_xyzw(xi))
         self._setpoint = sp
+        self._setpoint_R = quaternion.to_matrix(xi)
+        self._setpoint_t = t
         self._goal_id += 1
         self.counts['accepted'] += 1
         self._within_since = None
@@ -182,14 +189,17 @@ class GoalNode(Node):
         t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
         self._sim_time = t
         self._play_sequence(t)
-        if self._setpoint is None or not msg.setpoint_active:
+        if self._setpoint is None or t < self._setpoint_t:
+            return      # nothing to judge yet, or a timed set-point before its switch time
+        if list(msg.name) != list(JOINT_NAMES) or len(msg.position) != len(JOINT_NAMES):
+            return      # malformed states are the controller's to reject; no status from them
+        q = np.asarray(msg.position, dtype=float)
+        if not np.all(np.isfinite(q)):
             return
-        sp = self._setpoint.pose
-        if (msg.setpoint.position.x, msg.setpoint.position.y, msg.setpoint.position.z) != \
-                (sp.position.x, sp.position.y, sp.position.z):
-            return   # the controller still tracks an earlier set-point (e.g. before a switch time)
-        pos_err = math.sqrt(msg.e_p.x ** 2 + msg.e_p.y ** 2 + msg.e_p.z ** 2)
-        ori_err = msg.orientation_error_angle
+        x, R = self._model.forward(q)
+        sp = self._setpoint.pose.position
+        pos_err = math.dist(x, (sp.x, sp.y, sp.z))
+        ori_err = math.acos(max(-1.0, min(1.0, (float(np.sum(self._setpoint_R * R)) - 1.0) / 2.0)))
         self._status.position_error, self._status.orientation_error = pos_err, ori_err
         inside = pos_err < self.p['position_tolerance'] and ori_err < self.p['orientation_tolerance']
         changed = False
