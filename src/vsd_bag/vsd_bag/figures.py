@@ -1,0 +1,159 @@
+"""PNG figures in the spirit of the paper's (matplotlib, Agg; ROS-free).
+
+Every function takes one or more :class:`vsd_bag.analyze.Run` objects and a file path;
+time axes are sim time in s, positions in m, angles in degrees.
+"""
+
+import matplotlib
+
+matplotlib.use('Agg')
+import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen first)
+import numpy as np  # noqa: E402
+
+from vsd_bag import rotations  # noqa: E402
+
+_MAX_POINTS = 4000  # plotted samples per curve (the figures look the same, files stay small)
+
+
+def _thin(n):
+    return slice(None, None, max(1, n // _MAX_POINTS))
+
+
+def _targets(run):
+    """Set-point positions (K, 3) and ZXY angles (K, 3) deg of the run's segments."""
+    pos = np.array([s['target']['position_m'] for s in run.segments]).reshape(-1, 3)
+    zxy = np.array([s['target']['zxy_deg'] for s in run.segments]).reshape(-1, 3)
+    return pos, zxy
+
+
+def _save(fig, path):
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def trajectory(runs, path):
+    """Fig. 2: end-effector path in 3D and in the x-z plane, start and targets marked."""
+    fig = plt.figure(figsize=(10, 4.5))
+    ax3 = fig.add_subplot(1, 2, 1, projection='3d')
+    ax2 = fig.add_subplot(1, 2, 2)
+    for run in runs:
+        s = _thin(len(run.t))
+        x = run.x[s]
+        ax3.plot(x[:, 0], x[:, 1], x[:, 2], label=run.label)
+        ax2.plot(x[:, 0], x[:, 2], label=run.label)
+        pos, _ = _targets(run)
+        ax3.scatter(pos[:, 0], pos[:, 1], pos[:, 2], marker='x', color='k')
+        ax2.scatter(pos[:, 0], pos[:, 2], marker='x', color='k')
+        ax2.scatter(run.x[0, 0], run.x[0, 2], marker='o', color='k', s=12)
+    ax3.set_xlabel('x [m]')
+    ax3.set_ylabel('y [m]')
+    ax3.set_zlabel('z [m]')
+    ax2.set_xlabel('x [m]')
+    ax2.set_ylabel('z [m]')
+    ax2.set_aspect('equal', adjustable='datalim')
+    ax2.set_title('x-z plane (x = set-point, o = start)')
+    if any(r.label for r in runs):
+        ax2.legend(fontsize=8)
+    return _save(fig, path)
+
+
+def pose(runs, path):
+    """Fig. 3: position and ZXY orientation vs time, set-points dashed."""
+    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    for run in runs:
+        s = _thin(len(run.t))
+        for k, name in enumerate('xyz'):
+            axes[0].plot(run.t[s], run.x[s, k], label=f'{name} {run.label}'.strip())
+        zxy = np.degrees(run.zxy)
+        for k, name in enumerate(('a (Z)', 'b (X)', 'c (Y)')):
+            axes[1].plot(run.t[s], zxy[s, k], label=f'{name} {run.label}'.strip())
+        sx = np.degrees(rotations.to_zxy(run.xi_d))
+        for k in range(3):
+            axes[0].plot(run.t[s], run.x_d[s, k], 'k--', lw=0.7)
+            axes[1].plot(run.t[s], sx[s, k], 'k--', lw=0.7)
+    axes[0].set_ylabel('position [m]')
+    axes[1].set_ylabel('ZXY angles [deg]')
+    axes[1].set_xlabel('sim time [s]')
+    for ax in axes:
+        ax.legend(fontsize=7, ncol=3)
+        ax.grid(alpha=0.3)
+    return _save(fig, path)
+
+
+def quaternion(runs, path):
+    """Fig. 5: quaternion components of xi (desired dashed) and the errors."""
+    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    for run in runs:
+        s = _thin(len(run.t))
+        for k, name in enumerate(('eta', 'eps_x', 'eps_y', 'eps_z')):
+            axes[0].plot(run.t[s], run.xi[s, k], label=f'{name} {run.label}'.strip())
+            axes[0].plot(run.t[s], run.xi_d[s, k], 'k--', lw=0.6)
+        axes[1].plot(run.t[s], np.degrees(run.theta[s]), label=f'theta~ [deg] {run.label}'.strip())
+        axes[1].plot(run.t[s], 1e3 * run.pos_err[s], label=f'|e_p| [mm] {run.label}'.strip())
+    axes[0].set_ylabel('quaternion xi = (eta, eps)')
+    axes[1].set_ylabel('error')
+    axes[1].set_yscale('symlog', linthresh=1e-2)
+    axes[1].set_xlabel('sim time [s]')
+    for ax in axes:
+        ax.legend(fontsize=7, ncol=4)
+        ax.grid(alpha=0.3)
+    return _save(fig, path)
+
+
+def energy(runs, path):
+    """Corrected Eq. (28): E(t) and its terms; D = -dE/dt below."""
+    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    for run in runs:
+        if run.energy is None:
+            continue
+        s = _thin(len(run.t))
+        lab = f' {run.label}' if run.label else ''
+        axes[0].plot(run.t[s], run.energy[s], lw=1.5, label='E' + lab)
+        for name, values in run.energy_terms.items():
+            axes[0].plot(run.t[s], values[s], lw=0.8, label=name + lab)
+        if run.dissipation is not None:
+            axes[1].plot(run.t[s], run.dissipation[s], label='D' + lab)
+    axes[0].set_ylabel('energy [J]')
+    axes[1].set_ylabel('dissipation D [W]')
+    axes[1].set_xlabel('sim time [s]')
+    for ax in axes:
+        ax.legend(fontsize=7, ncol=3)
+        ax.grid(alpha=0.3)
+    return _save(fig, path)
+
+
+def torques(runs, path):
+    """Applied joint torques (joint_states effort) vs time."""
+    fig, ax = plt.subplots(figsize=(9, 3.5))
+    for run in runs:
+        if run.js_t is None or run.js_effort is None or not len(run.js_t):
+            continue
+        s = _thin(len(run.js_t))
+        for j in range(run.js_effort.shape[1]):
+            ax.plot(run.js_t[s], run.js_effort[s, j], lw=0.8,
+                    label=f'joint{j + 1} {run.label}'.strip())
+    ax.set_ylabel('applied torque [N m]')
+    ax.set_xlabel('sim time [s]')
+    ax.legend(fontsize=6, ncol=7)
+    ax.grid(alpha=0.3)
+    return _save(fig, path)
+
+
+def euler_compare(runs, path):
+    """Sec. 4.2 / Fig. 4: ZYX pitch and orientation error of several runs side by side."""
+    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    for run in runs:
+        s = _thin(len(run.t))
+        axes[0].plot(run.t[s], np.degrees(run.zyx[s, 1]), label=f'pitch {run.label}')
+        axes[1].plot(run.t[s], np.degrees(run.theta[s]), label=f'theta~ {run.label}')
+    axes[0].axhline(90.0, color='k', lw=0.6, ls=':')
+    axes[0].axhline(-90.0, color='k', lw=0.6, ls=':')
+    axes[0].set_ylabel('ZYX pitch [deg]')
+    axes[1].set_ylabel('orientation error [deg]')
+    axes[1].set_xlabel('sim time [s]')
+    for ax in axes:
+        ax.legend(fontsize=8)
+        ax.grid(alpha=0.3)
+    return _save(fig, path)

@@ -1,0 +1,392 @@
+"""``record``: write every topic (or a list / regex) to a rosbag2 MCAP bag.
+
+The :class:`Recorder` node subscribes to each topic as serialized bytes (``raw=True``: no
+decode in the hot path), with the reliability and durability its publishers offer
+(transient local for ``setpoint``, so the set-point published before the recorder started
+is in the bag), and looks for new topics every ``discovery_period`` s (wall).
+
+Log time = sim time, exactly: for a message that starts with a ``std_msgs/Header``, its
+``header.stamp`` (read from the CDR bytes); for ``/clock``, its own time; for any other
+message (and a header stamp that is zero or more than 10 s away from ``/clock``), the latest
+``/clock`` the recorder received. ``--log-time wall`` records the wall clock instead.
+MCAP publish time = wall-clock receive time (rclpy does not expose the DDS source stamp).
+
+Usage::
+
+    record [-o PATH] [--regex RE] [--exclude RE] [--config FILE ...] [TOPIC ...]
+    record --recover BAG     # rebuild summary + metadata.yaml of a killed recording
+"""
+
+import argparse
+import gc
+import json
+import importlib
+import os
+import re
+import socket
+import struct
+import sys
+import time
+from datetime import datetime
+from pathlib import Path
+
+import rclpy
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
+from rclpy.node import Node
+from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
+
+from vsd_bag.schemas import CLOCK, Definitions, UnknownTypeError
+from vsd_bag.writer import BagWriteError, BagWriter, qos_profile, recover
+
+NODE_NAME = 'recorder'
+QUEUE_DEPTH = 1000        # reader history: a lagging recorder loses nothing below this
+STAMP_TRUST_NS = 10 * 10**9  # header stamps further than this from /clock are not sim time
+_TIME = struct.Struct('<iI')  # builtin_interfaces/Time at CDR offset 4: sec, nanosec
+
+
+def default_bag_dir(cwd=None):
+    """``<repo>/bags``: the nearest ``bags/`` beside a ``.git`` or ``src/`` from ``cwd`` up."""
+    cwd = Path(cwd or os.getcwd()).resolve()
+    for p in (cwd, *cwd.parents):
+        if (p / 'bags').is_dir() and ((p / '.git').exists() or (p / 'src').is_dir()):
+            return p / 'bags'
+    return cwd / 'bags'
+
+
+def default_bag_path():
+    """``<repo>/bags/vsd_<date>_<time>``."""
+    return default_bag_dir() / datetime.now().strftime('vsd_%Y%m%d_%H%M%S')
+
+
+def offered_profile(qos):
+    """rosbag2 v9 profile dict of an rclpy QoSProfile (as discovered from a publisher)."""
+    return qos_profile(
+        reliability=qos.reliability.name.lower(), durability=qos.durability.name.lower(),
+        history=qos.history.name.lower(), depth=qos.depth,
+        deadline_ns=qos.deadline.nanoseconds, lifespan_ns=qos.lifespan.nanoseconds,
+        liveliness=qos.liveliness.name.lower(),
+        liveliness_lease_ns=qos.liveliness_lease_duration.nanoseconds,
+        avoid_ros_namespace_conventions=qos.avoid_ros_namespace_conventions)
+
+
+def subscription_qos(publisher_qos):
+    """The reader QoS that receives every publisher: reliable / transient local only if all
+    publishers offer it (as rosbag2 adapts), history keep-last QUEUE_DEPTH."""
+    reliable = all(q.reliability == ReliabilityPolicy.RELIABLE for q in publisher_qos)
+    latched = all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in publisher_qos)
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=QUEUE_DEPTH,
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+
+
+def _jsonable(value):
+    if isinstance(value, (bytes, bytearray)):
+        return list(value)
+    if isinstance(value, (list, tuple)) or hasattr(value, 'tolist'):
+        return [_jsonable(v) for v in value]
+    return value
+
+
+def message_class(msgtype):
+    """The Python class of ``pkg/msg/Type`` (rosidl_runtime_py is not needed)."""
+    pkg, sub, name = msgtype.split('/')
+    return getattr(importlib.import_module(f'{pkg}.{sub}'), name)
+
+
+class Recorder(Node):
+    """Records topics to one bag; ``**kwargs`` go to Node (``context=``, ...).
+
+    ``output``: bag directory (default ``<repo>/bags/vsd_<date>_<time>``);
+    ``topics``: names to record (all if None); ``regex`` / ``exclude``: filters on names;
+    ``config_files``: attached to the bag; ``chunk_interval``: s per chunk at most;
+    ``log_time``: ``'sim'`` (see module doc) or ``'wall'``; ``snapshot_parameters``: store
+    each discovered node's parameters as MCAP metadata ``parameters:<node>``; ``opener``:
+    ``os.open``-like, for tests. A write error (full disk) stops the recording, is logged
+    and raised out of the executor's spin as :class:`BagWriteError`.
+    """
+
+    def __init__(self, output=None, topics=None, regex=None, exclude=None, config_files=(),
+                 chunk_interval=0.5, chunk_size=1 << 20, discovery_period=0.5, log_time='sim',
+                 snapshot_parameters=True, node_name=NODE_NAME, opener=None, **kwargs):
+        super().__init__(node_name, **kwargs)
+        if log_time not in ('sim', 'wall'):
+            raise ValueError(f"log_time must be 'sim' or 'wall', not {log_time!r}")
+        self.output = Path(output) if output else default_bag_path()
+        self._wanted = {self._resolve(t) for t in topics} if topics else None
+        self._regex = re.compile(regex) if regex else None
+        self._exclude = re.compile(exclude) if exclude else None
+        self._wall = log_time == 'wall'
+        self.definitions = Definitions()
+        self.bag = BagWriter(self.output, chunk_size=chunk_size, chunk_interval=chunk_interval,
+                             definitions=self.definitions, opener=opener,
+                             library=f'vsd_bag recorder ({node_name})')
+        self.error = None
+        self._clock_ns = None
+        self._subs = {}
+        self._skipped = set()
+        self._param_nodes = set() if snapshot_parameters else None
+        self.bag.add_metadata('vsd_bag.run', {
+            'command': ' '.join(sys.argv), 'host': socket.gethostname(),
+            'started_wall': datetime.now().astimezone().isoformat(),
+            'log_time': log_time, 'chunk_interval_s': chunk_interval})
+        for path in config_files:
+            self.attach_config(path)
+        if not self._wall and not self._selected('/clock'):
+            self._clock_sub = self.create_subscription(
+                message_class(CLOCK), '/clock', self._on_clock_only,
+                QoSProfile(depth=QUEUE_DEPTH), raw=True)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(discovery_period, self.discover, clock=steady)
+        self.create_timer(0.1, self._tick, clock=steady)
+        self.discover()
+        self.get_logger().info(f'recording to {self.output}')
+
+    # -- selection and discovery -----------------------------------------------------------
+    def _resolve(self, topic):
+        return topic if topic.startswith('/') else f'/{topic}'  # nodes run in the root namespace
+
+    def _selected(self, topic):
+        if self._wanted is not None and topic not in self._wanted:
+            return False
+        if self._regex is not None and not self._regex.search(topic):
+            return False
+        if self._exclude is not None and self._exclude.search(topic):
+            return False
+        return True
+
+    def discover(self):
+        """Subscribe to every selected topic that has a publisher and no subscription yet."""
+        if self.error is not None:
+            return
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self._subs or topic in self._skipped or not self._selected(topic):
+                continue
+            publishers = self.get_publishers_info_by_topic(topic)
+            if not publishers:
+                continue  # QoS is matched to the publishers: wait until one exists
+            self._subscribe(topic, types[0], publishers)
+        if self._param_nodes is not None:
+            self._snapshot_new_nodes()
+
+    def _subscribe(self, topic, msgtype, publishers):
+        try:
+            cls = message_class(msgtype)
+            type_hash = str(publishers[0].topic_type_hash)
+            channel = self.bag.add_topic(
+                topic, msgtype, [offered_profile(p.qos_profile) for p in publishers],
+                type_hash=type_hash if type_hash.startswith('RIHS01_') else None)
+        except (ImportError, AttributeError, ValueError, UnknownTypeError) as exc:
+            self._skipped.add(topic)
+            self.get_logger().warning(f'not recording {topic} ({msgtype}): {exc}')
+            return
+        except BagWriteError as exc:
+            self._fail(exc)
+            return
+        stamped = msgtype != CLOCK and self.definitions.starts_with_header(msgtype)
+        callback = self._make_callback(channel, stamped, msgtype == CLOCK)
+        self._subs[topic] = self.create_subscription(
+            cls, topic, callback, subscription_qos([p.qos_profile for p in publishers]), raw=True)
+        self.get_logger().info(f'recording {topic} [{msgtype}]')
+
+    def _make_callback(self, channel, stamped, is_clock):
+        write = self.bag.write
+        unpack = _TIME.unpack_from
+        wall = self._wall
+        counter = [0]
+
+        def on_message(data):
+            if self.error is not None:
+                return
+            now = time.time_ns()
+            if wall:
+                log = now
+            elif is_clock:
+                sec, nsec = unpack(data, 4)
+                log = self._clock_ns = sec * 1_000_000_000 + nsec
+            else:
+                clock = self._clock_ns
+                log = clock if clock is not None else 0
+                if stamped:
+                    sec, nsec = unpack(data, 4)
+                    stamp = sec * 1_000_000_000 + nsec
+                    if stamp > 0 and (clock is None or abs(stamp - clock) <= STAMP_TRUST_NS):
+                        log = stamp
+            try:
+                write(channel, log, data, now, counter[0])
+            except BagWriteError as exc:
+                self._fail(exc)
+            counter[0] += 1
+        return on_message
+
+    def _on_clock_only(self, data):
+        sec, nsec = _TIME.unpack_from(data, 4)
+        self._clock_ns = sec * 1_000_000_000 + nsec
+
+    def _tick(self):
+        if self.error is None:
+            try:
+                self.bag.tick()
+            except BagWriteError as exc:
+                self._fail(exc)
+
+    def _fail(self, exc):
+        """Stop recording after a write error: log it once and raise it out of spin()."""
+        if self.error is None:
+            self.error = exc
+            self.get_logger().error(str(exc))
+            for sub in self._subs.values():
+                self.destroy_subscription(sub)
+            self._subs.clear()
+        raise exc
+
+    # -- parameters and configs ------------------------------------------------------------
+    def attach_config(self, path):
+        """Attach a config file (YAML) to the bag under its file name."""
+        path = Path(path)
+        self.bag.add_attachment(path.name, path.read_bytes(),
+                                'application/yaml' if path.suffix in ('.yaml', '.yml')
+                                else 'application/octet-stream')
+
+    def _snapshot_new_nodes(self):
+        from rcl_interfaces.srv import ListParameters
+        for name, ns in self.get_node_names_and_namespaces():
+            fqn = f'{ns.rstrip("/")}/{name}'
+            if fqn in self._param_nodes or fqn == self.get_fully_qualified_name():
+                continue
+            self._param_nodes.add(fqn)
+            client = self.create_client(ListParameters, f'{fqn}/list_parameters')
+            if not client.service_is_ready():
+                self._param_nodes.discard(fqn)  # services not up yet: try at the next discovery
+                self.destroy_client(client)
+                continue
+            future = client.call_async(ListParameters.Request())
+            future.add_done_callback(lambda f, n=fqn, c=client: self._got_names(n, c, f))
+
+    def _got_names(self, fqn, client, future):
+        from rcl_interfaces.srv import GetParameters
+        self.destroy_client(client)
+        result = future.result()
+        if result is None or not result.result.names:
+            return
+        names = list(result.result.names)
+        getter = self.create_client(GetParameters, f'{fqn}/get_parameters')
+        future = getter.call_async(GetParameters.Request(names=names))
+        future.add_done_callback(lambda f: self._got_values(fqn, getter, names, f))
+
+    def _got_values(self, fqn, client, names, future):
+        from rclpy.parameter import parameter_value_to_python
+        self.destroy_client(client)
+        result = future.result()
+        if result is None or self.error is not None or self.bag.closed:
+            return
+        # JSON is also YAML: one flow-style value per parameter, e.g. [0.5, 0.5] or "home".
+        values = {n: json.dumps(_jsonable(parameter_value_to_python(v)))
+                  for n, v in zip(names, result.values)}
+        try:
+            self.bag.add_metadata(f'parameters:{fqn}', values)
+        except BagWriteError as exc:
+            self._fail(exc)
+
+    # -- shutdown --------------------------------------------------------------------------
+    @property
+    def counts(self):
+        """Messages written per topic so far."""
+        return {t: self.bag.counts[v['channel_id']] for t, v in self.bag.topics.items()}
+
+    def close(self):
+        """Close the bag: summary, metadata record and metadata.yaml (idempotent)."""
+        if not self.bag.closed:
+            self.bag.close()
+            if self.bag.failed is None:
+                text = (f'closed {self.output}: {sum(self.counts.values())} messages on '
+                        f'{len(self.counts)} topics')
+                if self.context.ok():
+                    self.get_logger().info(text)
+                else:  # after SIGINT/SIGTERM the logger's /rosout publisher is gone
+                    print(f'[recorder] {text}', file=sys.stderr)
+
+    def destroy_node(self):
+        self.close()
+        super().destroy_node()
+
+
+def spin_until_shutdown(node):
+    """Spin ``node`` on an EventsExecutor until SIGINT/SIGTERM shut its context down.
+
+    A loop of ``spin_once`` rather than ``spin()``: with timers, this rclpy's
+    ``EventsExecutor.spin()`` busy-loops without running them and ignores shutdown.
+    """
+    executor = EventsExecutor(context=node.context)  # the fastest executor (DESIGN.md sec. 6)
+    executor.add_node(node)
+    gc.freeze()  # set-up objects out of the collector: no long GC pauses while recording
+    try:
+        while node.context.ok():
+            executor.spin_once(timeout_sec=0.2)
+    finally:
+        executor.shutdown(timeout_sec=1.0)
+
+
+def _parser():
+    p = argparse.ArgumentParser(
+        prog='record', description='Record topics to a rosbag2 MCAP bag (log time = sim time).')
+    p.add_argument('topics', nargs='*', help='topics to record (default: all)')
+    p.add_argument('-o', '--output', help='bag directory (default: <repo>/bags/vsd_<date>_<time>)')
+    p.add_argument('--regex', help='record only topics matching this regular expression')
+    p.add_argument('--exclude', help='do not record topics matching this regular expression')
+    p.add_argument('--config', nargs='+', default=[], metavar='FILE',
+                   help='config files to attach to the bag')
+    p.add_argument('--chunk-interval', type=float, default=0.5, metavar='S',
+                   help='close a chunk after this many seconds (log or wall time; default 0.5)')
+    p.add_argument('--log-time', choices=('sim', 'wall'), default='sim')
+    p.add_argument('--no-parameters', action='store_true',
+                   help="do not store the other nodes' parameters in the bag")
+    p.add_argument('--recover', metavar='BAG',
+                   help='rebuild the summary and metadata.yaml of a killed recording, then exit')
+    return p
+
+
+def main(args=None):
+    argv = rclpy.utilities.remove_ros_args(sys.argv if args is None else ['record', *args])[1:]
+    opts = _parser().parse_args(argv)
+    if opts.recover:
+        try:
+            print(recover(opts.recover))
+        except BagWriteError as exc:
+            print(f'record: {exc}', file=sys.stderr)
+            return 1
+        return 0
+    if not 0.0 < opts.chunk_interval <= 1.0:
+        _parser().error('--chunk-interval must be in (0, 1] s')
+    for path in opts.config:
+        if not Path(path).is_file():
+            _parser().error(f'--config: no such file: {path}')
+    rclpy.init(args=args)
+    recorder = None
+    code = 0
+    try:
+        recorder = Recorder(output=opts.output, topics=opts.topics or None, regex=opts.regex,
+                            exclude=opts.exclude, config_files=opts.config,
+                            chunk_interval=opts.chunk_interval, log_time=opts.log_time,
+                            snapshot_parameters=not opts.no_parameters)
+        spin_until_shutdown(recorder)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except BagWriteError as exc:
+        print(f'record: {exc}', file=sys.stderr)
+        code = 1
+    finally:
+        if recorder is not None:
+            try:
+                recorder.destroy_node()
+            except BagWriteError as exc:
+                print(f'record: {exc}', file=sys.stderr)
+                code = 1
+        rclpy.try_shutdown()
+    return code
+
+
+if __name__ == '__main__':
+    sys.exit(main())
