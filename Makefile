@@ -3,13 +3,14 @@
 .PHONY: setup demo test
 
 PYTEST_ARGS ?=
+DEMO_ARGS ?=
 
 setup:
 	@bash scripts/bootstrap.sh
 
 ## make demo: the main job
 demo: setup
-	@scripts/with-env.sh python scripts/smoke.py
+	@scripts/with-env.sh vsd-run-inner vsd_bringup demo $(DEMO_ARGS)
 
 ## make test: every test (core, nodes, bags, integration)
 test: setup

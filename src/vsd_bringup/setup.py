@@ -22,6 +22,7 @@ setup(
     entry_points={
         'console_scripts': [
             'all_in_one = vsd_bringup.all_in_one:main',
+            'demo = vsd_bringup.demo:main',
         ],
     },
 )

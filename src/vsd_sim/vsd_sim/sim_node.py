@@ -54,6 +54,7 @@ SPECS = [
     params.ParamSpec('republish_period', 0.1, 'Lockstep: before the first command, re-publish the state this often (wall), s.', low=0.001, high=10.0),
     params.ParamSpec('status_period', 1.0, 'Wall time between ~/status messages, s.', low=0.01, high=60.0),
     params.ParamSpec('warn_period', 1.0, 'Minimum wall time between two warnings of one kind (throttle), s.', low=0.0, high=60.0),
+    params.ParamSpec('start_paused', False, 'Start paused (publish the initial state, do not step) until ~/pause is called with false; lets a recorder subscribe first.', read_only=True),
 ]
 
 
@@ -72,7 +73,8 @@ class SimNode(Node):
 
         self._tau = np.zeros(len(JOINT_NAMES))       # last good command, N m
         self._have_command = False
-        self._paused = False
+        self._paused = self.p['start_paused']
+        self._answered = False           # lockstep: the awaited state was answered while paused
         self._lock = threading.Lock()                 # physics is shared with the realtime thread
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)   # the sim never runs on sim time
         self._last_warn = {}
@@ -165,7 +167,9 @@ class SimNode(Node):
         if not self._have_command:
             self.get_logger().info('first effort_command received: stepping')
             self._have_command = True
-        if not self._paused:
+        if self._paused:
+            self._answered = True       # step with it on resume: it will not be sent again
+        else:
             self._advance(self._tau)
 
     def _advance(self, tau):
@@ -230,14 +234,22 @@ class SimNode(Node):
             m.period_jitter_max = float(jitter.max())
         self._status_pub.publish(m)
 
-    def _on_pause(self, req, resp):
+    def set_paused(self, paused):
+        """Pause or resume stepping (the ~/pause service; also for in-process callers)."""
         with self._lock:
-            self._paused = bool(req.data)
+            self._paused = bool(paused)
             if not self._paused and self.p['mode'] == 'lockstep':
-                self._last_step_wall = time.monotonic()
-                self._publish_state()   # ask for the command of the current state again
+                if self._answered:
+                    self._advance(self._tau)
+                else:
+                    self._last_step_wall = time.monotonic()
+                    self._publish_state()   # ask for the command of the current state again
+            self._answered = False
+        self.get_logger().info(f"sim {'paused' if self._paused else 'running'} at t = {self.physics.time:.3f} s")
+
+    def _on_pause(self, req, resp):
+        self.set_paused(req.data)
         resp.success, resp.message = True, 'paused' if self._paused else 'running'
-        self.get_logger().info(f'sim {resp.message} at t = {self.physics.time:.3f} s')
         return resp
 
     def _on_step(self, req, resp):

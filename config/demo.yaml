@@ -1,0 +1,28 @@
+# The main job (make demo): the paper's experiments through the real nodes (sim, controller,
+# goal, recorder in one process, lockstep), each recorded to bags/<name>/ and analysed; the
+# report lands in bags/report.md. Not a ROS parameter file: a list of runs of them.
+# params: parameter files in config/, applied in order; overrides: per node, on top.
+runs:
+  - name: fig2-quaternion
+    what: Fig. 2/3, the paper's gains story with our default gains
+    params: [vsd.yaml, fig2.yaml]
+    duration: 8.0
+  - name: fig2-position_dominant
+    what: Fig. 2 with the position gain 4x (kp 1600 N/m, cp 80 N s/m), orientation gains unchanged
+    params: [vsd.yaml, fig2.yaml]
+    overrides: {controller: {kp: 1600.0, cp: 80.0}}
+    duration: 8.0
+  - name: fig2-orientation_underdamped
+    what: Fig. 2 with the orientation damping co / 4 (1 N m s)
+    params: [vsd.yaml, fig2.yaml]
+    overrides: {controller: {co: 1.0}}
+    duration: 8.0
+  - name: fig4_5-quaternion
+    what: Fig. 5, four set-points, quaternion error
+    params: [vsd.yaml, fig4_5.yaml]
+    duration: 24.0
+  - name: fig4_5-euler_zyx
+    what: Fig. 4, the same set-points and gains, ZYX Euler-angle error
+    params: [vsd.yaml, fig4_5.yaml]
+    overrides: {controller: {orientation_error: euler_zyx}}
+    duration: 24.0
