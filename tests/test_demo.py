@@ -1,0 +1,79 @@
+"""The main job, shortened: the paper's scenarios through the nodes and the recorder, and the
+paper's claims asserted on the bags (not only that files appeared)."""
+import math
+
+import pytest
+
+from vsd_bag import analyze
+from vsd_bringup import demo
+
+PLAN = {r['name']: r for r in demo.load_plan()}
+# Fig. 4/5 with the set-points 3 s apart instead of 6 s (the quaternion law settles in < 2 s).
+FAST_SEQUENCE = {'sequence_times': [0.0, 3.0, 6.0, 9.0]}
+
+
+def _run(name, tmp_path, duration, goal=None):
+    run = dict(PLAN[name])
+    run['overrides'] = {k: dict(v) for k, v in run['overrides'].items()}
+    if goal:
+        run['overrides'].setdefault('goal', {}).update(goal)
+    bag, _ = demo.record_run(run, tmp_path, duration=duration, progress=False)
+    return analyze.Run(bag, label=name).analyse()
+
+
+@pytest.fixture(scope='module')
+def fig4_5(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp('fig4_5')
+    return {mode: _run(f'fig4_5-{mode}', tmp, 12.0, FAST_SEQUENCE)
+            for mode in ('quaternion', 'euler_zyx')}
+
+
+def test_fig2_converges_and_the_bag_holds_every_step(tmp_path):
+    run = _run('fig2-quaternion', tmp_path, 3.0)
+    [seg] = run.segments
+    assert seg['final_error']['position_m'] < 1e-3
+    assert seg['final_error']['orientation_deg'] < 0.1
+    assert seg['energy']['never_rises'] and seg['energy']['E_start_J'] > 1.0
+    assert seg['energy']['balance_ratio'] == pytest.approx(1.0, rel=1e-3)
+    counts = run.topic_counts
+    assert counts['/joint_states'] >= 3000
+    assert counts['/controller/state'] == counts['/effort_command']
+    assert run.joint_states['gaps'] == 0
+    assert run.joint_states['answered_by_controller'] == counts['/controller/state']
+
+
+def test_fig4_5_quaternion_converges_in_every_segment_with_energy_never_rising(fig4_5):
+    q = fig4_5['quaternion']
+    assert len(q.segments) == 4
+    for s in q.segments:
+        assert s['final_error']['position_m'] < 1e-3, s['final_error']
+        assert s['final_error']['orientation_deg'] < 0.1, s['final_error']
+        assert s['energy']['never_rises'], s['energy']
+
+
+def test_fig4_5_euler_fails_after_the_singular_setpoint(fig4_5):
+    """Stated margin: after the set-point at pitch 85 deg the Euler baseline ends >= 10x worse
+    in orientation than the quaternion law and at least 1 deg off, or >= 1 cm off in position."""
+    q, e = fig4_5['quaternion'], fig4_5['euler_zyx']
+    assert len(e.segments) == 4
+    # Before the singular set-point both work.
+    for i in (0, 1):
+        assert e.segments[i]['final_error']['orientation_deg'] < 0.1
+    s_q, s_e = q.segments[2], e.segments[2]
+    worse_o = s_e['final_error']['orientation_deg'] >= max(10 * s_q['final_error']['orientation_deg'], 1.0)
+    worse_p = s_e['final_error']['position_m'] >= 1e-2
+    assert worse_o or worse_p, (s_q['final_error'], s_e['final_error'])
+    assert s_e['jacobian_condition_max'] > 100
+    assert s_e['saturated_fraction'] > 0.1
+
+
+def test_claims_evaluate_from_the_bags(fig4_5):
+    claims = demo.evaluate({'fig4_5-quaternion': fig4_5['quaternion'],
+                            'fig4_5-euler_zyx': fig4_5['euler_zyx']})
+    verdicts = [c['verdict'] for c in claims]
+    # convergence, Euler vs quaternion, eta~ crossing zero, energy (no Fig. 2 gain runs here)
+    assert len(verdicts) == 4
+    assert all(v.startswith('reproduced') for v in verdicts), verdicts
+    energy = [c for c in claims if 'energy' in c['claim']][0]
+    assert any('printed' in n for n in energy['numbers'])
+    assert not math.isnan(fig4_5['quaternion'].energy.max())
