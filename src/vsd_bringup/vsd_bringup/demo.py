@@ -228,7 +228,7 @@ def evaluate(runs):
         })
 
     # 4. Energy non-increasing; the printed potential vs the corrected one.
-    rows, ok = [], True
+    rows, ok, paper_rises, quaternion_runs = [], True, 0, 0
     for name, r in runs.items():
         sl = _segment_slices(r)
         cols = _state_columns(r.path, ['kinetic_energy', 'position_potential', 'orientation_potential_paper'])
@@ -240,14 +240,18 @@ def evaluate(runs):
         rows.append(f'{name}: largest rise of E per step {rise:.2e} J (corrected 2 ko (1 - eta~^2)); '
                     f'with the printed 1/2 ko (1 - eta~^2): {rise_paper:.2e} J; '
                     f'‖∫D dt − drop of E‖ / drop <= {drift:.1e}')
-        if 'quaternion' in name or 'fig2' in name:
+        if r.mode == 'quaternion':
+            quaternion_runs += 1
             ok &= all(s['energy']['never_rises'] for s in r.segments)
+            tol = max(s['energy']['tolerance_J'] for s in r.segments)
+            paper_rises += rise_paper > tol
     claims.append({
         'claim': 'The energy E is non-increasing along the closed loop, dE/dt = -D <= 0 (Eq. 25, 28, 29).',
         'numbers': rows,
-        'verdict': ('reproduced for every quaternion run with the corrected potential 2 ko (1 - eta~^2); '
-                    'with the printed 1/2 ko (1 - eta~^2) E rises (positive rises above), so Eq. (28) as '
-                    'printed is not the Lyapunov function of Eq. (22). The Euler runs are outside the claim.'
+        'verdict': (f'reproduced for all {quaternion_runs} quaternion runs with the corrected potential '
+                    f'2 ko (1 - eta~^2); with the printed 1/2 ko (1 - eta~^2) E rises in {paper_rises} of '
+                    f'them, so Eq. (28) as printed is not a Lyapunov function of Eq. (22). The Euler run '
+                    f'is outside the claim (its torque is not the gradient of this potential).'
                     if ok else 'not reproduced'),
     })
     return claims
@@ -310,10 +314,14 @@ def main(argv=None):
     ap.add_argument('-o', '--output', help='bags directory (default: <repo>/bags)')
     ap.add_argument('--list', action='store_true', help='list the runs and exit')
     ap.add_argument('--no-figures', action='store_true')
+    ap.add_argument('--verbose', action='store_true', help="show the nodes' INFO logs")
     args = ap.parse_args(argv)
     if args.duration is not None and not args.duration > 0:
         ap.error('--duration must be > 0')
     plan = load_plan(args.plan)
+    if not args.verbose:
+        for name in ('sim', 'controller', 'goal', 'recorder'):
+            rclpy.logging.set_logger_level(name, rclpy.logging.LoggingSeverity.WARN)
     if args.list:
         for r in plan:
             print(f"{r['name']:<30} {r['duration']:5g} s  {r['what']}")

@@ -1,0 +1,49 @@
+"""Print the nodes' parameter tables as markdown, from the nodes' own SPECS (README source).
+
+  scripts/with-env.sh python scripts/param_tables.py
+tests/test_readme.py checks that README.md contains exactly this output.
+"""
+from vsd_controller import controller_node, goal_node
+from vsd_core.arm import load_description
+from vsd_sim import sim_node
+
+
+def _default(spec):
+    v = spec.default
+    if isinstance(v, list):
+        return '[' + ', '.join(f'{x:g}' for x in v) + ']' if v else '[]'
+    if isinstance(v, float):
+        return f'{v:g}'
+    return f'`{v}`' if isinstance(v, str) and v else ('""' if v == '' else str(v).lower())
+
+
+def _bounds(spec):
+    parts = []
+    if spec.choices:
+        parts.append(' \\| '.join(spec.choices))
+    if spec.low is not None:
+        parts.append(('> ' if spec.low_exclusive else '>= ') + f'{spec.low:g}')
+    if spec.high is not None:
+        parts.append(f'<= {spec.high:g}')
+    if spec.length:
+        parts.append('length ' + ' or '.join(map(str, spec.length)))
+    if spec.read_only:
+        parts.append('read-only')
+    return ', '.join(parts)
+
+
+def tables():
+    desc = load_description()
+    out = []
+    for node, specs in (('sim', sim_node.SPECS),
+                        ('controller', controller_node.make_specs(desc)),
+                        ('goal', goal_node.SPECS)):
+        out += [f'#### `{node}`', '', '| parameter | default | bounds | description |',
+                '| --- | --- | --- | --- |']
+        out += [f'| `{s.name}` | {_default(s)} | {_bounds(s)} | {s.description} |' for s in specs]
+        out.append('')
+    return '\n'.join(out)
+
+
+if __name__ == '__main__':
+    print(tables())
