@@ -1,0 +1,120 @@
+"""The sim's services (pause, step, reset) and its real-time mode, through real DDS calls."""
+import math
+import os
+
+import numpy as np
+import pytest
+import rclpy
+from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from std_srvs.srv import SetBool
+from vsd_msgs.msg import SimStatus
+from vsd_msgs.srv import ResetSim, StepSim
+
+from vsd_bringup.system import System
+from vsd_core import euler, quaternion
+from vsd_core.kinematics import ArmModel
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+FIG2 = [os.path.join(REPO, 'config', f) for f in ('vsd.yaml', 'fig2.yaml')]
+
+
+@pytest.fixture
+def rig(context):
+    system = System(param_files=FIG2, context=context)
+    node = rclpy.create_node('sim_client', context=context)
+    states, status = [], []
+    node.create_subscription(JointState, 'joint_states', states.append,
+                             QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+    node.create_subscription(SimStatus, 'sim/status', status.append, 10)
+    clients = {'pause': node.create_client(SetBool, 'sim/pause'),
+               'step': node.create_client(StepSim, 'sim/step'),
+               'reset': node.create_client(ResetSim, 'sim/reset')}
+    system.add_node(node)
+    assert system.spin_until(lambda: all(c.service_is_ready() for c in clients.values()), 10.0)
+
+    def call(name, request):
+        future = clients[name].call_async(request)
+        assert system.spin_until(future.done, 10.0), name
+        return future.result()
+
+    yield system, states, status, call
+    system.close()
+
+
+def test_pause_step_resume(rig):
+    system, states, _, call = rig
+    system.run_until(0.2)
+    assert call('pause', SetBool.Request(data=True)).success
+    t_paused = system.sim_time
+    system.spin_until(lambda: False, 0.3)
+    assert system.sim_time == t_paused, 'time advanced while paused'
+    states.clear()
+    res = call('step', StepSim.Request(steps=10))
+    assert res.success and res.sim_time == pytest.approx(t_paused + 0.010)
+    system.spin_until(lambda: len(states) >= 10, 5.0)
+    ns = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in states]
+    assert np.diff(ns).tolist() == [1_000_000] * 9
+    assert call('pause', SetBool.Request(data=False)).success
+    system.run_until(t_paused + 0.2, timeout=30.0)      # lockstep resumes
+    assert system.sim.stats['command_timeouts'] == 0
+
+
+def test_step_refused_while_running(rig):
+    system, _, _, call = rig
+    system.run_until(0.05)
+    res = call('step', StepSim.Request(steps=5))
+    assert not res.success and 'paused' in res.message
+
+
+def test_reset_home_joints_pose_and_bad_requests(rig):
+    system, _, _, call = rig
+    system.run_until(0.1)
+    call('pause', SetBool.Request(data=True))
+    t = system.sim_time
+    res = call('reset', ResetSim.Request(target=ResetSim.Request.TARGET_HOME))
+    home = ArmModel().home
+    assert res.success and np.allclose(res.joint_positions, home)
+    assert system.sim_time == t, 'a reset must not move sim time back'
+    q = [0.1, 0.4, -0.2, 1.0, 0.3, -0.5, 0.2]
+    res = call('reset', ResetSim.Request(target=ResetSim.Request.TARGET_JOINTS, joint_positions=q))
+    assert res.success and np.allclose(system.sim.physics.q, q) and not system.sim.physics.qdot.any()
+    req = ResetSim.Request(target=ResetSim.Request.TARGET_POSE)
+    req.pose.position.x, req.pose.position.y, req.pose.position.z = 0.35, -0.31, 0.3
+    xyzw = quaternion.to_xyzw(euler.zxy_to_quaternion(np.radians([90.0, 25.0, 0.0])))
+    o = req.pose.orientation
+    o.x, o.y, o.z, o.w = (float(v) for v in xyzw)
+    res = call('reset', req)
+    assert res.success, res.message
+    x, R = ArmModel().forward(np.array(res.joint_positions))
+    assert np.linalg.norm(x - [0.35, -0.31, 0.3]) < 1e-6
+    before = system.sim.physics.q
+    for bad in (ResetSim.Request(target=ResetSim.Request.TARGET_JOINTS, joint_positions=[0.0] * 6),
+                ResetSim.Request(target=ResetSim.Request.TARGET_JOINTS, joint_positions=[math.nan] * 7),
+                ResetSim.Request(target=9)):
+        res = call('reset', bad)
+        assert not res.success and res.message
+        assert np.array_equal(system.sim.physics.q, before), 'a rejected reset changed the state'
+
+
+def test_realtime_mode_holds_the_latest_command_and_reports_timing(context):
+    """Real time: the loop steps on its own clock (zero-order hold) and still converges."""
+    system = System(param_files=FIG2, context=context,
+                    overrides={'sim': [Parameter('mode', value='realtime'),
+                                       Parameter('status_period', value=0.5)]})
+    status = []
+    node = rclpy.create_node('status_listener', context=context)
+    node.create_subscription(SimStatus, 'sim/status', status.append, 10)
+    system.add_node(node)
+    try:
+        system.run_until(4.0, timeout=60.0)
+        assert system.spin_until(lambda: len(status) >= 2, 5.0)
+    finally:
+        x, R = ArmModel().forward(system.sim.physics.q)
+        system.close()
+    assert np.linalg.norm(x - [0.35, -0.31, 0.3]) < 1e-3
+    s = status[-1]
+    assert s.mode == SimStatus.MODE_REALTIME and s.steps >= 1000
+    assert s.steps == round(s.sim_time / 0.001)    # one step per period, none repeated
+    assert s.real_time_factor > 0.0 and s.period_jitter_max >= s.period_jitter_p99 >= s.period_jitter_p50 >= 0.0
