@@ -39,6 +39,9 @@ SETPOINT_QOS = QoSProfile(depth=2, reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
+ARM_DESCRIPTION = 'Path of the arm description YAML; empty = the installed config/arm.yaml.'
+
+
 def _positive(name, default, unit, what):
     return params.ParamSpec(name, default, f'{what}, {unit}.', low=0.0, low_exclusive=True)
 
@@ -47,7 +50,7 @@ def make_specs(desc):
     """The controller's parameter table; defaults from the arm description where it has them."""
     n = len(JOINT_NAMES)
     return [
-        params.ParamSpec('arm_description', '', 'Path of the arm description YAML; empty = the installed config/arm.yaml.', read_only=True),
+        params.ParamSpec('arm_description', '', ARM_DESCRIPTION, read_only=True),
         _positive('kp', 400.0, 'N/m', 'Position stiffness k_p of Eq. (22)'),
         _positive('cp', 40.0, 'N s/m', 'Position damping c_p of Eq. (22)'),
         _positive('ko', 40.0, 'N m', 'Orientation stiffness k_o of Eq. (22)'),
@@ -69,10 +72,13 @@ class ControllerNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('controller', **kwargs)
-        self.declare_parameter('arm_description', '')
-        desc = load_description(self.get_parameter('arm_description').value or None)
-        self.specs = make_specs(desc)[1:]
-        self.p = params.declare(self, self.specs)
+        # The description is read first: the table's effort-limit defaults come from it.
+        arm_spec = params.ParamSpec('arm_description', '', ARM_DESCRIPTION, read_only=True)
+        path = params.declare(self, [arm_spec])['arm_description']
+        desc = load_description(path or None)
+        self.specs = make_specs(desc)
+        self.p = params.declare(self, self.specs[1:])
+        self.p['arm_description'] = path
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.model = ArmModel(desc)
         self.law = self._make_law(self.p)
@@ -154,8 +160,11 @@ class ControllerNode(Node):
         """(ns, q, qdot) in JOINT_NAMES order, or raise ValueError with the reason."""
         ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
         if ns <= self._last_ns:
-            kind = 'duplicate' if ns == self._last_ns else 'out-of-order'
-            raise ValueError(f'{kind} stamp t = {ns * 1e-9:.6f} s (last answered {self._last_ns * 1e-9:.6f} s)')
+            if ns < self._last_ns and self._stale:
+                self._restart(ns)
+            else:
+                kind = 'duplicate' if ns == self._last_ns else 'out-of-order'
+                raise ValueError(f'{kind} stamp t = {ns * 1e-9:.6f} s (last answered {self._last_ns * 1e-9:.6f} s)')
         names = msg.name
         if names != self._index_names:
             if len(names) != len(JOINT_NAMES) or set(names) != set(JOINT_NAMES):
@@ -171,6 +180,15 @@ class ControllerNode(Node):
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qdot))):
             raise ValueError('non-finite position or velocity')
         return ns, q, qdot
+
+    def _restart(self, ns):
+        """Time went back after the states had gone stale: a new sim (a restarted process
+        starts at t = 0). Answer it from its first state; without a set-point, hold its pose."""
+        self.get_logger().warning(
+            f'joint_states time went back from {self._last_ns * 1e-9:.6f} s to {ns * 1e-9:.6f} s '
+            'after a stale period: a new sim, starting over')
+        self._last_ns = -1
+        self._holding = None
 
     def _on_joint_state(self, msg):
         try:
