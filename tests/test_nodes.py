@@ -285,3 +285,20 @@ def test_send_goal_usage_errors():
         r = subprocess.run([exe, *args], capture_output=True, text=True, timeout=30)
         assert r.returncode == 2, (args, r.stdout, r.stderr)
         assert 'usage: send_goal' in r.stderr, (args, r.stderr)
+
+
+def test_node_set_matches_the_ros_free_runner(context):
+    """The nodes compute the same closed loop as vsd_controller.runner (same physics stepper,
+    same law), up to the last bits of the set-point's round trip through geometry_msgs."""
+    from vsd_controller.runner import Setpoint, run
+    system, col = run_fig2(context, 1.0)
+    system.close()
+    js = col.msgs['joint_states']
+    q_nodes = np.array([m.position for m in js])
+    t_nodes = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in js])
+    ref = run([Setpoint.from_zxy_deg(0.0, X_TARGET, [90.0, 25.0, 0.0])], 1.0, q0=q_nodes[0])
+    k = min(len(js), len(ref.t))
+    assert k >= 1000
+    assert np.allclose(t_nodes[:k], ref.t[:k], atol=1e-12, rtol=0.0)
+    assert np.max(np.abs(q_nodes[:k] - ref.q[:k])) < 1e-9
+    assert np.max(np.abs(q_nodes[k - 1] - q_nodes[0])) > 0.1, 'the arm must have moved'
