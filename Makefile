@@ -1,9 +1,10 @@
 # The README's commands. Every target does its own set-up (scripts/bootstrap.sh: .venv with the
 # pinned wheels, colcon build of src/ into ros2_ws/install), so each works on a fresh machine.
-.PHONY: setup demo test
+.PHONY: setup demo test bench
 
 PYTEST_ARGS ?=
 DEMO_ARGS ?=
+QUICK ?=
 
 setup:
 	@bash scripts/bootstrap.sh
@@ -15,3 +16,7 @@ demo: setup
 ## make test: every test (core, nodes, bags, integration)
 test: setup
 	@scripts/with-env.sh python -m pytest $(PYTEST_ARGS)
+
+## make bench: the benchmarks (bench/README.md); make bench QUICK=1: a short smoke (< 2 min)
+bench: setup
+	@scripts/with-env.sh python bench/bench.py $(if $(QUICK),--quick)

@@ -8,6 +8,9 @@ sim:
     initial_state: home         # home | joints | pose
     command_timeout: 0.5        # s (wall), lockstep: then step with timeout_policy
     timeout_policy: hold        # hold | zero
+    clock_period: 0.01          # s (sim), /clock rate 100 Hz; 0 = every step (costs ~10% in lockstep)
+    realtime_priority: 50       # realtime: SCHED_FIFO priority of the stepping thread (0 = off; needs root or rtprio)
+    switch_interval: 0.0002     # s, realtime: Python GIL switch interval (Python's default 0.005)
 
 controller:
   ros__parameters:

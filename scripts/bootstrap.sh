@@ -48,7 +48,8 @@ if [ "$(cat "$VENV/.vsd-requirements" 2>/dev/null)" != "$want" ]; then
   # The ROS wheels' CMake files name the wheel builder's interpreter; point them at ours.
   py_inc=$("$VENV/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["include"])')
   np_inc=$("$VENV/bin/python" -c 'import numpy; print(numpy.get_include())')
-  grep -rlF /opt/python/cp311-cp311 "$VENV/share" | while read -r f; do
+  # (|| true: on a re-install, after a change of requirements.txt, nothing is left to rewrite)
+  { grep -rlF /opt/python/cp311-cp311 "$VENV/share" || true; } | while read -r f; do
     sed -i -e "s#/opt/python/cp311-cp311/include/python3.11#$py_inc#g" \
            -e "s#/opt/python/cp311-cp311/lib/python3.11/site-packages/numpy/_core/include#$np_inc#g" \
            -e "s#/opt/python/cp311-cp311#$VENV#g" "$f"

@@ -73,6 +73,7 @@ class Player(Node):
         self.topics = names
         self.published = {name: 0 for name in names}
         self.done = False
+        self.error = None
         self._clock_period = 1.0 / clock_hz
         self._start()
         self.create_timer(TICK, self._tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -89,6 +90,13 @@ class Player(Node):
         return self._t0_log + int((time.monotonic() - self._t0_wall) * self.rate * 1e9)
 
     def _tick(self):
+        try:
+            self._play_due()
+        except BagError as exc:   # e.g. a corrupt chunk met mid-replay: stop; main() reports it
+            self.error, self.done = exc, True
+            rclpy.try_shutdown(context=self.context)
+
+    def _play_due(self):
         if self.done:
             return
         now = self.bag_time()
@@ -130,8 +138,11 @@ def _parser():
 
 
 def main(args=None):
-    argv = rclpy.utilities.remove_ros_args(sys.argv if args is None else ['play', *args])[1:]
     parser = _parser()
+    try:
+        argv = rclpy.utilities.remove_ros_args(sys.argv if args is None else ['play', *args])[1:]
+    except RuntimeError as exc:   # rclpy's RCLInvalidROSArgsError: say it as a usage error
+        parser.error(f'invalid ROS arguments: {exc}'.split(', at ')[0])
     opts = parser.parse_args(argv)
     if not opts.rate > 0.0:
         parser.error('--rate must be > 0')
@@ -161,6 +172,9 @@ def main(args=None):
         if player is not None:
             player.destroy_node()
         rclpy.try_shutdown()
+    if player is not None and player.error is not None:
+        print(f'play: {player.error}', file=sys.stderr)
+        return 1
     return 0
 
 

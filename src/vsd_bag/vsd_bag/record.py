@@ -105,12 +105,15 @@ class Recorder(Node):
     ``log_time``: ``'sim'`` (see module doc) or ``'wall'``; ``snapshot_parameters``: store
     each discovered node's parameters as MCAP metadata ``parameters:<node>``; ``opener``:
     ``os.open``-like, for tests. A write error (full disk) stops the recording, is logged
-    and raised out of the executor's spin as :class:`BagWriteError`.
+    and raised out of the executor's spin as :class:`BagWriteError`; with
+    ``raise_errors=False`` (the ``record`` executable) it shuts the context down instead,
+    leaving ``error`` set, so no callback traceback is printed.
     """
 
     def __init__(self, output=None, topics=None, regex=None, exclude=None, config_files=(),
                  chunk_interval=0.5, chunk_size=1 << 20, discovery_period=0.5, log_time='sim',
-                 snapshot_parameters=True, node_name=NODE_NAME, opener=None, **kwargs):
+                 snapshot_parameters=True, node_name=NODE_NAME, opener=None, raise_errors=True,
+                 **kwargs):
         super().__init__(node_name, **kwargs)
         if log_time not in ('sim', 'wall'):
             raise ValueError(f"log_time must be 'sim' or 'wall', not {log_time!r}")
@@ -124,6 +127,7 @@ class Recorder(Node):
                              definitions=self.definitions, opener=opener,
                              library=f'vsd_bag recorder ({node_name})')
         self.error = None
+        self._raise_errors = raise_errors
         self._clock_ns = None
         self._subs = {}
         self._skipped = set()
@@ -240,7 +244,9 @@ class Recorder(Node):
             for sub in self._subs.values():
                 self.destroy_subscription(sub)
             self._subs.clear()
-        raise exc
+        if self._raise_errors:
+            raise exc
+        rclpy.try_shutdown(context=self.context)
 
     # -- parameters and configs ------------------------------------------------------------
     def attach_config(self, path):
@@ -349,7 +355,10 @@ def _parser():
 
 
 def main(args=None):
-    argv = rclpy.utilities.remove_ros_args(sys.argv if args is None else ['record', *args])[1:]
+    try:
+        argv = rclpy.utilities.remove_ros_args(sys.argv if args is None else ['record', *args])[1:]
+    except RuntimeError as exc:   # rclpy's RCLInvalidROSArgsError: say it as a usage error
+        _parser().error(f'invalid ROS arguments: {exc}'.split(', at ')[0])
     opts = _parser().parse_args(argv)
     if opts.recover:
         try:
@@ -370,7 +379,7 @@ def main(args=None):
         recorder = Recorder(output=opts.output, topics=opts.topics or None, regex=opts.regex,
                             exclude=opts.exclude, config_files=opts.config,
                             chunk_interval=opts.chunk_interval, log_time=opts.log_time,
-                            snapshot_parameters=not opts.no_parameters)
+                            snapshot_parameters=not opts.no_parameters, raise_errors=False)
         spin_until_shutdown(recorder)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
@@ -378,6 +387,9 @@ def main(args=None):
         print(f'record: {exc}', file=sys.stderr)
         code = 1
     finally:
+        if recorder is not None and recorder.error is not None and code == 0:
+            print(f'record: {recorder.error}', file=sys.stderr)   # a write error stopped it
+            code = 1
         if recorder is not None:
             try:
                 recorder.destroy_node()

@@ -35,6 +35,9 @@ INFINITE_NS = 9223372036854775807  # RMW_DURATION_INFINITE
 class BagWriteError(OSError):
     """Writing the bag failed (e.g. the disk is full); the message names the file."""
 
+    def __str__(self):
+        return self.strerror or super().__str__()   # the message, without "[Errno 28] "
+
 
 def qos_profile(reliability='reliable', durability='volatile', history='unknown', depth=0,
                 deadline_ns=INFINITE_NS, lifespan_ns=INFINITE_NS, liveliness='automatic',

@@ -11,19 +11,20 @@ import sys
 import rclpy
 
 from vsd_bringup.system import EXECUTORS, System
-from vsd_controller.spin import spin_forever
+from vsd_controller.spin import START_ERRORS, ROS_EPILOG, parse_node_args, rcl_reason, spin_forever
 
 
 def main(argv=None):
-    argv = sys.argv if argv is None else argv
-    ap = argparse.ArgumentParser(prog='all_in_one', description=__doc__.split('\n\n')[0])
+    argv = list(sys.argv if argv is None else argv)
+    ap = argparse.ArgumentParser(prog='all_in_one', description=__doc__.split('\n\n')[0],
+                                 epilog=ROS_EPILOG)
     ap.add_argument('--executor', choices=EXECUTORS, default='events')
-    args = ap.parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
-    rclpy.init(args=argv)
+    args = parse_node_args(ap, argv)
     try:
+        rclpy.init(args=argv)
         system = System(context=rclpy.get_default_context(), executor=args.executor)
-    except (ValueError, RuntimeError, rclpy.exceptions.ParameterException) as e:
-        rclpy.logging.get_logger('all_in_one').fatal(str(e))
+    except START_ERRORS as e:
+        rclpy.logging.get_logger('all_in_one').fatal(f'cannot start: {rcl_reason(e)}')
         rclpy.try_shutdown()
         return 2
     spin_forever(system.executor)

@@ -24,14 +24,16 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from vsd_msgs.msg import ControllerState, EffortCommand
 
 from vsd_controller.spin import run_node
-from vsd_core import params, quaternion
+from vsd_core import params, quaternion, wire
 from vsd_core.arm import BASE_FRAME, JOINT_NAMES, load_description
 from vsd_core.kinematics import ArmModel
 from vsd_controller.law import VsdLaw, config_from_parameters
+from vsd_controller.state_wire import ControllerStateEncoder
 
 DATA_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 # Depth 2: a late joiner gets the active set-point and the next one of a timed sequence.
@@ -94,12 +96,15 @@ class ControllerNode(Node):
         self._last_warn = {}
         self.counts = dict(answered=0, rejected_states=0, rejected_setpoints=0)
 
-        self._cmd = EffortCommand(name=list(JOINT_NAMES))
+        # The 1 kHz topics go as CDR bytes, not rclpy objects (vsd_core.wire: ~3x cheaper).
+        self._state_decoder = wire.JointStateDecoder()
+        self._cmd_encoder = wire.EffortCommandEncoder(JOINT_NAMES)
         self._state_msg = ControllerState()
         self._state_msg.header.frame_id = BASE_FRAME
+        self._state_encoder = self._checked_state_encoder()
         self._cmd_pub = self.create_publisher(EffortCommand, 'effort_command', DATA_QOS)
         self._state_pub = self.create_publisher(ControllerState, '~/state', DATA_QOS)
-        self.create_subscription(JointState, 'joint_states', self._on_joint_state, DATA_QOS)
+        self.create_subscription(JointState, 'joint_states', self._on_joint_state_bytes, DATA_QOS, raw=True)
         self.create_subscription(PoseStamped, 'setpoint', self._on_setpoint, SETPOINT_QOS)
         wall = Clock(clock_type=ClockType.STEADY_TIME)   # staleness is judged in wall time
         self.create_timer(min(0.1, self.p['state_timeout'] / 2), self._watchdog, clock=wall)
@@ -177,7 +182,7 @@ class ControllerNode(Node):
                              f'{len(msg.position)} and {len(msg.velocity)}')
         q = np.asarray(msg.position, dtype=float)[self._index]
         qdot = np.asarray(msg.velocity, dtype=float)[self._index]
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qdot))):
+        if not (np.isfinite(q).all() and np.isfinite(qdot).all()):   # methods: 1 kHz path
             raise ValueError('non-finite position or velocity')
         return ns, q, qdot
 
@@ -220,14 +225,50 @@ class ControllerNode(Node):
             return
         self._last_ns = ns
         self.counts['answered'] += 1
-        self._cmd.header.stamp = msg.header.stamp
-        self._cmd.effort = _as_array(out.tau)
-        self._cmd_pub.publish(self._cmd)
-        self._publish_state(msg.header.stamp, x_d, xi_d, out)
+        stamp = msg.header.stamp
+        self._cmd_pub.publish(self._cmd_encoder.encode(stamp.sec, stamp.nanosec, out.tau.tolist()))
+        self._publish_state(stamp, x_d, xi_d, out)
+
+    def _on_joint_state_bytes(self, data):
+        """joint_states as CDR bytes: the fast decoder, else rclpy's (any valid message)."""
+        try:
+            msg = self._state_decoder.decode(data)
+        except wire.WireError:
+            msg = deserialize_message(data, JointState)
+        self._on_joint_state(msg)
 
     def _publish_state(self, stamp, x_d, xi_d, out):
+        if self._state_encoder is None:
+            self._state_pub.publish(self._state_message(stamp, x_d, xi_d, out))
+            return
+        self._state_pub.publish(self._state_encoder.encode(
+            stamp.sec, stamp.nanosec, self.p['orientation_error'], self._active is not None,
+            x_d, xi_d, out, self._jacobian_condition(out)))
+
+    def _jacobian_condition(self, out):
+        return float(out.jacobian_condition) if self.law.options.orientation_error == 'euler_zyx' else 0.0
+
+    def _checked_state_encoder(self):
+        """The bytes encoder if it gives the message the object path gives, else None."""
+        encoder = ControllerStateEncoder(BASE_FRAME, len(JOINT_NAMES))
+        q = self.model.home
+        x, R = self.model.forward(q)
+        xi = quaternion.from_matrix(R)
+        out = self.law.compute(q, np.linspace(-0.1, 0.1, len(q)), x + 0.01, xi)
+        stamp = wire.Stamp(1, 2)
+        expected = self._state_message(stamp, x + 0.01, xi, out)
+        data = encoder.encode(1, 2, self.p['orientation_error'], False, x + 0.01, xi, out,
+                              self._jacobian_condition(out))
+        if deserialize_message(data, ControllerState) == expected:
+            return encoder
+        self.get_logger().warning('ControllerState layout differs from vsd_core.wire\'s encoder: '
+                                  'publishing message objects (slower)')
+        return None
+
+    def _state_message(self, stamp, x_d, xi_d, out):
+        """The ControllerState object (reused) for the state stamped `stamp`."""
         m = self._state_msg
-        m.header.stamp = stamp
+        m.header.stamp.sec, m.header.stamp.nanosec = stamp.sec, stamp.nanosec
         m.orientation_error = self.p['orientation_error']
         m.setpoint_active = self._active is not None
         _set_pose(m.pose, out.x, out.xi)
@@ -242,7 +283,7 @@ class ControllerNode(Node):
         _set_vec(m.euler_zxy, out.euler_zxy)
         _set_vec(m.euler_zyx, out.euler_zyx)
         _set_vec(m.e_phi, out.e_phi)
-        m.jacobian_condition = float(out.jacobian_condition) if self.law.options.orientation_error == 'euler_zyx' else 0.0
+        m.jacobian_condition = self._jacobian_condition(out)
         m.energy = float(out.E)
         m.kinetic_energy = float(out.kinetic)
         m.position_potential = float(out.position_potential)
@@ -256,7 +297,7 @@ class ControllerNode(Node):
         m.tau_gravity = _as_array(out.tau_gravity)
         m.tau_posture = _as_array(out.tau_posture)
         m.saturated = bool(out.saturated)
-        self._state_pub.publish(m)
+        return m
 
     def _watchdog(self):
         if self._last_state_wall is None or self._stale:

@@ -14,6 +14,7 @@ stamped with its switch time, which the controller honours exactly.
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 import rclpy
@@ -21,11 +22,12 @@ from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from vsd_msgs.msg import GoalStatus
 
 from vsd_controller.spin import run_node
-from vsd_core import euler, params, quaternion
+from vsd_core import euler, params, quaternion, wire
 from vsd_core.arm import BASE_FRAME, JOINT_NAMES, load_description, reach
 from vsd_core.kinematics import ArmModel
 
@@ -48,11 +50,17 @@ SPECS = [
     params.ParamSpec('sequence_orientations_zxy_deg', [], "Timed set-points: the paper's ZXY angles per switch time, deg (3 per time).") ,
     params.ParamSpec('sequence_lookahead', 0.5, 'Publish each timed set-point this much sim time before its switch time, s.', low=0.0, high=60.0),
     params.ParamSpec('status_period', 0.1, 'Sim time between two goal/status messages (and on every change), s.', low=0.0, low_exclusive=True),
+    params.ParamSpec('conflict_window', 1.0, 'Two different goals this close in wall time while goal_pose has more than one publisher are reported as conflicting, s (0 = off).', low=0.0, high=60.0),
+    params.ParamSpec('warn_period', 1.0, 'Minimum wall time between two log lines of one kind of rejection or conflict (throttle), s.', low=0.0, high=60.0),
 ]
 
 
 class GoalRejected(ValueError):
-    """The goal is unusable; the message says why."""
+    """The goal is unusable; the message says why, `kind` groups it for the log throttle."""
+
+    def __init__(self, kind, text):
+        super().__init__(text)
+        self.kind = kind
 
 
 class GoalNode(Node):
@@ -76,11 +84,15 @@ class GoalNode(Node):
         self._sim_time = 0.0
         self._last_status_time = -math.inf
         self._next_in_sequence = 0
-        self.counts = dict(accepted=0, rejected=0, normalised=0)
+        self.counts = dict(accepted=0, rejected=0, normalised=0, conflicts=0)
+        self._last_goal = None         # (x_d, xi_d, wall time) of the last accepted goal_pose
+        self._last_warn = {}           # kind -> wall time of its last log line
+        self._suppressed = {}          # kind -> log lines held back since then
         self._pub = self.create_publisher(PoseStamped, 'setpoint', SETPOINT_QOS)
         self._status_pub = self.create_publisher(GoalStatus, '~/status', 10)
-        self.create_subscription(PoseStamped, 'goal_pose', self._on_goal, 10)
-        self.create_subscription(JointState, 'joint_states', self._on_state, STATE_QOS)
+        self._goal_sub = self.create_subscription(PoseStamped, 'goal_pose', self._on_goal, 10)
+        self._state_decoder = wire.JointStateDecoder()   # 1 kHz: CDR bytes, not rclpy objects
+        self.create_subscription(JointState, 'joint_states', self._on_state_bytes, STATE_QOS, raw=True)
         self._play_sequence(0.0)
         self._publish_status()
 
@@ -91,12 +103,12 @@ class GoalNode(Node):
         x = np.array([p.x, p.y, p.z])
         q_xyzw = np.array([o.x, o.y, o.z, o.w])
         if not np.all(np.isfinite(x)):
-            raise GoalRejected(f'position has NaN/Inf: {x.tolist()}')
+            raise GoalRejected('non-finite', f'position has NaN/Inf: {x.tolist()}')
         if not np.all(np.isfinite(q_xyzw)):
-            raise GoalRejected(f'orientation has NaN/Inf: {q_xyzw.tolist()}')
+            raise GoalRejected('non-finite', f'orientation has NaN/Inf: {q_xyzw.tolist()}')
         norm = float(np.linalg.norm(q_xyzw))
         if norm < 1e-9:
-            raise GoalRejected('orientation is the zero quaternion')
+            raise GoalRejected('zero quaternion', 'orientation is the zero quaternion')
         warning = ''
         if abs(norm - 1.0) > self.p['normalize_tolerance']:
             warning = f'orientation quaternion had norm {norm:.6g}; normalised'
@@ -111,11 +123,11 @@ class GoalNode(Node):
             x = R_wb.T @ (x - t)                                  # world -> base_link
             xi = quaternion.multiply(quaternion.conjugate(xi_wb), xi)
         elif not frame:
-            raise GoalRejected(f"empty frame_id: say '{BASE_FRAME}' or '{self.p['world_frame']}'")
+            raise GoalRejected('frame', f"empty frame_id: say '{BASE_FRAME}' or '{self.p['world_frame']}'")
         else:
-            raise GoalRejected(f"unknown frame '{frame}': accepted are '{BASE_FRAME}' and '{self.p['world_frame']}'")
+            raise GoalRejected('frame', f"unknown frame '{frame}': accepted are '{BASE_FRAME}' and '{self.p['world_frame']}'")
         if not self._reach.contains(x, margin=self.p['reach_margin']):
-            raise GoalRejected(f'position {np.round(x, 4).tolist()} m is outside the reach of the arm')
+            raise GoalRejected('reach', f'position {np.round(x, 4).tolist()} m is outside the reach of the arm')
         return x, xi, warning
 
     def submit(self, msg, activation_time=None, source='goal_pose'):
@@ -124,7 +136,7 @@ class GoalNode(Node):
             x, xi, warning = self.validate(msg)
         except GoalRejected as e:
             self.counts['rejected'] += 1
-            self.get_logger().error(f'{source} rejected: {e}; the set-point stays unchanged')
+            self._log('error', f'rejected {e.kind}', f'{source} rejected: {e}; the set-point stays unchanged')
             # The rejection is announced once; the status then goes back to the active goal's.
             previous = self._status.status
             self._status.reason = str(e)
@@ -134,7 +146,10 @@ class GoalNode(Node):
             return False
         if warning:
             self.counts['normalised'] += 1
-            self.get_logger().warning(f'{source}: {warning}')
+            self._log('warning', 'normalised', f'{source}: {warning}')
+        if source == 'goal_pose':
+            conflict = self._conflict(x, xi)
+            warning = '; '.join(w for w in (warning, conflict) if w)
         sp = PoseStamped()
         sp.header.frame_id = BASE_FRAME
         t = self._sim_time if activation_time is None else max(activation_time, 0.0)
@@ -158,6 +173,42 @@ class GoalNode(Node):
 
     def _on_goal(self, msg):
         self.submit(msg)
+
+    def _conflict(self, x, xi):
+        """A reason if this goal contradicts one accepted just before from another publisher.
+
+        rclpy 7.1.6 gives no publisher gid with a message (and message-info callbacks fail
+        under the EventsExecutor), so the source is inferred from the graph: two different
+        goals within `conflict_window` s while goal_pose has more than one publisher.
+        """
+        now = time.monotonic()
+        last, self._last_goal = self._last_goal, (x, xi, now)
+        if last is None or now - last[2] > self.p['conflict_window']:
+            return ''
+        same = np.allclose(x, last[0], rtol=0.0, atol=1e-9) and abs(float(np.dot(xi, last[1]))) > 1.0 - 1e-12
+        if same:
+            return ''
+        publishers = self.get_publishers_info_by_topic(self._goal_sub.topic_name)
+        if len(publishers) < 2:
+            return ''
+        self.counts['conflicts'] += 1
+        names = ', '.join(sorted(f"{p.node_namespace.rstrip('/')}/{p.node_name}" for p in publishers))
+        reason = (f'conflicting goals: {len(publishers)} publishers on {self._goal_sub.topic_name} '
+                  f'({names}) sent different goals {now - last[2]:.3f} s apart; the latest wins')
+        self._log('warning', 'conflict', reason)
+        return reason
+
+    def _log(self, level, kind, text):
+        """Log `text`, at most once per `warn_period` per `kind` (a goal flood must not flood the log)."""
+        now = time.monotonic()
+        if now - self._last_warn.get(kind, -math.inf) < self.p['warn_period']:
+            self._suppressed[kind] = self._suppressed.get(kind, 0) + 1
+            return
+        held = self._suppressed.pop(kind, 0)
+        self._last_warn[kind] = now
+        if held:
+            text += f' ({held} more like this in the last {self.p["warn_period"]:g} s not logged)'
+        getattr(self.get_logger(), level)(text)
 
     # ---- sequence ----------------------------------------------------------------------
     @staticmethod
@@ -185,6 +236,13 @@ class GoalNode(Node):
             self.submit(msg, activation_time=times[i], source=f'sequence[{i}] (t = {times[i]} s)')
 
     # ---- status ------------------------------------------------------------------------
+    def _on_state_bytes(self, data):
+        try:
+            msg = self._state_decoder.decode(data)
+        except wire.WireError:
+            msg = deserialize_message(data, JointState)
+        self._on_state(msg)
+
     def _on_state(self, msg):
         t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
         self._sim_time = t

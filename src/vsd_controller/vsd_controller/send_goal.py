@@ -20,6 +20,7 @@ from geometry_msgs.msg import PoseStamped
 from rclpy.qos import QoSProfile
 from vsd_msgs.msg import GoalStatus
 
+from vsd_controller.spin import rcl_reason
 from vsd_core import euler, quaternion
 from vsd_core.arm import BASE_FRAME
 
@@ -61,8 +62,13 @@ def make_goal(args):
 
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else argv
-    ros_args = rclpy.utilities.remove_ros_args(['send_goal'] + list(argv))[1:]
-    args = parse_args(ros_args)
+    try:
+        own = rclpy.utilities.remove_ros_args(['send_goal'] + list(argv))[1:]
+    except RuntimeError as e:          # rclpy's RCLInvalidROSArgsError
+        print(f'usage: send_goal X Y Z (--quat QX QY QZ QW | --zxy A B C) [options]\n'
+              f'send_goal: error: invalid ROS arguments: {rcl_reason(e)}', file=sys.stderr)
+        return 2
+    args = parse_args(own)
     rclpy.init(args=['send_goal'] + list(argv))
     node = rclpy.create_node('send_goal')
     statuses = []

@@ -70,8 +70,10 @@ class ArmModel:
         return 0.5 * float(qdot @ self.H @ qdot)
 
     def forward(self, q):
-        """Copies of ``(x, R)`` at ``q``."""
-        self.update(q, inertia=False)
+        """Copies of ``(x, R)`` at ``q`` (``mj_kinematics`` only: J, g and H are not updated;
+        the goal node calls this on every joint state)."""
+        self._qpos[:] = q
+        mujoco.mj_kinematics(self.model, self.data)
         return self.x.copy(), self.R.copy()
 
     def solve_ik(self, x_d, R_d, q0=None, tol_p=1e-10, tol_o=1e-10, damping=1e-3, max_iter=500):

@@ -28,7 +28,9 @@ def check_command(names, effort, joint_names, limits):
         if list(names) != list(joint_names):
             order = {name: i for i, name in enumerate(names)}
             tau = tau[[order[name] for name in joint_names]]
-    if not np.all(np.isfinite(tau)):
+    # ndarray methods rather than np.all / np.clip: this runs at 1 kHz and those wrappers
+    # cost more than the arithmetic.
+    if not np.isfinite(tau).all():
         raise CommandError(f"non-finite effort {tau.tolist()}")
-    clipped = np.clip(tau, -limits, limits)
-    return clipped, bool(np.any(clipped != tau))
+    clipped = np.minimum(np.maximum(tau, -limits), limits)
+    return clipped, bool((clipped != tau).any())

@@ -1,7 +1,8 @@
 """MuJoCo simulation of the paper's 7-DOF arm as a ROS 2 node.
 
-Publishes `/clock` and `joint_states` (position rad, velocity rad/s, applied effort N m; stamp =
-sim time), applies `effort_command` (vsd_msgs/EffortCommand, N m). The sim owns time.
+Publishes `/clock` (every `clock_period` of sim time) and `joint_states` (position rad, velocity
+rad/s, applied effort N m; stamp = sim time), applies `effort_command` (vsd_msgs/EffortCommand,
+N m). The sim owns time.
 
 Modes:
 - lockstep (default): publish the state, step once the command answering it (same stamp)
@@ -16,16 +17,22 @@ Services: `~/pause` (std_srvs/SetBool), `~/step` (vsd_msgs/StepSim, while paused
 """
 from __future__ import annotations
 
-import array
+import argparse
+import gc
+import os
+import re
+import sys
 import threading
 import time
 
 import numpy as np
 import rclpy
+import yaml
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
 from rcl_interfaces.msg import SetParametersResult
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
@@ -33,7 +40,7 @@ from std_srvs.srv import SetBool
 from vsd_msgs.msg import EffortCommand, SimStatus
 from vsd_msgs.srv import ResetSim, StepSim
 
-from vsd_core import euler, params
+from vsd_core import euler, params, wire
 from vsd_core.arm import JOINT_NAMES, load_description
 from vsd_core.kinematics import ArmModel, IKError
 from vsd_core.physics import Physics
@@ -54,6 +61,9 @@ SPECS = [
     params.ParamSpec('republish_period', 0.1, 'Lockstep: before the first command, re-publish the state this often (wall), s.', low=0.001, high=10.0),
     params.ParamSpec('status_period', 1.0, 'Wall time between ~/status messages, s.', low=0.01, high=60.0),
     params.ParamSpec('warn_period', 1.0, 'Minimum wall time between two warnings of one kind (throttle), s.', low=0.0, high=60.0),
+    params.ParamSpec('clock_period', 0.01, 'Sim time between two /clock messages, s (0 = every step). /clock only drives the ROS clock of use_sim_time nodes; every state and command carries its own exact stamp, and /clock at 1 kHz costs two message callbacks per step in each of them.', low=0.0, high=1.0),
+    params.ParamSpec('realtime_priority', 50, 'Realtime: SCHED_FIFO priority of the stepping thread, 1-99 (0 = normal scheduling), as ros2_control\'s thread_priority. Needs root or an rtprio limit; without them the sim warns once and steps with normal scheduling.', low=0, high=99, read_only=True),
+    params.ParamSpec('switch_interval', 0.0002, "Realtime: the process's Python GIL switch interval (sys.setswitchinterval), s. Python's 0.005 lets a busy thread hold the interpreter for 5 ms, a missed cycle at 1 kHz.", low=1e-6, high=0.1, read_only=True),
     params.ParamSpec('start_paused', False, 'Start paused (publish the initial state, do not step) until ~/pause is called with false; lets a recorder subscribe first.', read_only=True),
 ]
 
@@ -73,6 +83,7 @@ class SimNode(Node):
 
         self._tau = np.zeros(len(JOINT_NAMES))       # last good command, N m
         self._have_command = False
+        self._timeouts_in_row = 0       # lockstep: steps taken by the timeout policy since the last command
         self._paused = self.p['start_paused']
         self._answered = False           # lockstep: the awaited state was answered while paused
         self._lock = threading.Lock()                 # physics is shared with the realtime thread
@@ -81,12 +92,15 @@ class SimNode(Node):
         self.stats = dict(steps=0, command_timeouts=0, rejected_commands=0, clamped_commands=0,
                           missed_cycles=0, stale_commands=0)
 
-        self._state = JointState(name=list(JOINT_NAMES))
+        self._state = JointState(name=list(JOINT_NAMES))   # header.stamp = that of the last state sent
+        self._state_encoder = wire.JointStateEncoder(JOINT_NAMES)   # joint_states go as CDR bytes
+        self._command_decoder = wire.EffortCommandDecoder()
         self._clock_msg = ClockMsg()
+        self._next_clock_ns = 0
         self._clock_pub = self.create_publisher(ClockMsg, '/clock', 10)
         self._state_pub = self.create_publisher(JointState, 'joint_states', DATA_QOS)
         self._status_pub = self.create_publisher(SimStatus, '~/status', 10)
-        self.create_subscription(EffortCommand, 'effort_command', self._on_command, DATA_QOS)
+        self.create_subscription(EffortCommand, 'effort_command', self._on_command_bytes, DATA_QOS, raw=True)
         self.create_service(SetBool, '~/pause', self._on_pause)
         self.create_service(StepSim, '~/step', self._on_step)
         self.create_service(ResetSim, '~/reset', self._on_reset)
@@ -101,6 +115,7 @@ class SimNode(Node):
                               self._lockstep_watchdog, clock=self._wall)
         else:
             self._running = True
+            sys.setswitchinterval(self.p['switch_interval'])
             self._thread = threading.Thread(target=self._realtime_loop, daemon=True)
         self._publish_state()
         if self._thread:
@@ -126,21 +141,28 @@ class SimNode(Node):
         ns = round(self.physics.time * 1e9)   # integer ns: stamps compare exactly
         stamp = self._state.header.stamp
         stamp.sec, stamp.nanosec = divmod(ns, 1_000_000_000)
-        self._clock_msg.clock = stamp
-        for field, value in (('position', self.physics.q), ('velocity', self.physics.qdot),
-                             ('effort', self.physics.applied_effort)):
-            a = array.array('d')
-            a.frombytes(value.tobytes())
-            setattr(self._state, field, a)
+        data = self._state_encoder.encode(ns, self.physics.q.tolist(), self.physics.qdot.tolist(),
+                                          self.physics.applied_effort.tolist())
         self._awaiting_ns = ns
-        self._clock_pub.publish(self._clock_msg)
-        self._state_pub.publish(self._state)
+        if ns >= self._next_clock_ns:
+            self._clock_msg.clock = stamp
+            self._clock_pub.publish(self._clock_msg)
+            self._next_clock_ns = ns + round(self.p['clock_period'] * 1e9)
+        self._state_pub.publish(data)
 
     def _step(self, tau):
         self.physics.step(tau)
         self.stats['steps'] += 1
 
     # ---- commands ------------------------------------------------------------------------
+    def _on_command_bytes(self, data):
+        """effort_command as CDR bytes: the fast decoder, else rclpy's (any valid message)."""
+        try:
+            msg = self._command_decoder.decode(data)
+        except wire.WireError:
+            msg = deserialize_message(data, EffortCommand)
+        self._on_command(msg)
+
     def _on_command(self, msg):
         try:
             tau, clamped = check_command(msg.name, msg.effort, JOINT_NAMES, self._limits)
@@ -164,9 +186,15 @@ class SimNode(Node):
             return
         if tau is not None:
             self._tau = tau
+        elif not self._have_command:
+            return      # no good command yet: time stands still, the watchdog re-publishes
         if not self._have_command:
             self.get_logger().info('first effort_command received: stepping')
             self._have_command = True
+        if self._timeouts_in_row:
+            self.get_logger().info(f'effort_command for t = {ns * 1e-9:.3f} s after {self._timeouts_in_row} '
+                                   'timeout step(s): lockstep again')
+            self._timeouts_in_row = 0
         if self._paused:
             self._answered = True       # step with it on resume: it will not be sent again
         else:
@@ -188,6 +216,7 @@ class SimNode(Node):
             return
         if waited >= self.p['command_timeout']:
             self.stats['command_timeouts'] += 1
+            self._timeouts_in_row += 1
             if self.p['timeout_policy'] == 'zero':
                 self._tau = np.zeros_like(self._tau)
             self._warn('timeout', f"no effort_command for t = {self._awaiting_ns * 1e-9:.3f} s within "
@@ -196,6 +225,12 @@ class SimNode(Node):
 
     # ---- real time -----------------------------------------------------------------------
     def _realtime_loop(self):
+        if self.p['realtime_priority'] > 0:
+            try:    # Linux: pid 0 = the calling thread
+                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self.p['realtime_priority']))
+            except (AttributeError, OSError) as e:
+                self.get_logger().warning(f"realtime_priority {self.p['realtime_priority']} not set ({e}): "
+                                          'stepping with normal scheduling')
         dt = self.physics.timestep
         next_t = time.perf_counter() + dt
         while self._running and rclpy.ok(context=self.context):
@@ -212,9 +247,14 @@ class SimNode(Node):
             self._jitter.append(late)
             next_t += dt
             with self._lock:
-                if not self._paused:
-                    self._step(self._tau)
-                    self._publish_state()
+                if not self._paused and self._running:
+                    try:
+                        self._step(self._tau)
+                        self._publish_state()
+                    except Exception:       # the context went down between the checks (SIGINT)
+                        if rclpy.ok(context=self.context):
+                            raise
+                        return
 
     # ---- status, services, parameters ----------------------------------------------------
     def _publish_status(self):
@@ -297,6 +337,7 @@ class SimNode(Node):
     def _on_set_parameters(self, changes):
         new, reason = params.update(SPECS, self.p, changes)
         if new is None:
+            self.get_logger().warning(f'parameter change rejected: {reason}')
             return SetParametersResult(successful=False, reason=reason)
         self.p = new
         return SetParametersResult(successful=True)
@@ -314,18 +355,38 @@ class SimNode(Node):
         return super().destroy_node()
 
 
+def _rcl_reason(exc):
+    """rcl's error text without its source locations (', at /path/file.c:123')."""
+    return re.sub(r',? at [^\s,]+:\d+', '', str(exc)).strip()
+
+
 def main(args=None):
-    """Run the sim node (the EventsExecutor's spin() is broken in these wheels: spin_once loop)."""
+    """Run the sim node (the EventsExecutor's spin() is broken in these wheels: spin_once loop).
+
+    `args`: the whole command line, program first (default sys.argv). Unknown arguments or
+    ROS arguments rcl rejects: usage, exit 2; bad parameters or arm description: FATAL, exit 2.
+    """
     from rclpy.experimental import EventsExecutor
-    rclpy.init(args=args)
+    argv = list(sys.argv if args is None else args)
+    parser = argparse.ArgumentParser(
+        prog='sim_node', description=__doc__.split('\n\n')[0],
+        epilog='ROS arguments follow --ros-args, e.g. -p NAME:=VALUE, --params-file FILE, '
+               '-r FROM:=TO; the parameters: ros2 param describe /sim <name>.')
     try:
+        own = rclpy.utilities.remove_ros_args(argv)[1:]
+    except RuntimeError as e:          # rclpy's RCLInvalidROSArgsError
+        parser.error(f'invalid ROS arguments: {_rcl_reason(e)}')
+    parser.parse_args(own)
+    try:
+        rclpy.init(args=argv)
         node = SimNode()
-    except (ValueError, RuntimeError, rclpy.exceptions.ParameterException) as e:
-        rclpy.logging.get_logger('sim').fatal(f'cannot start: {e}')
+    except (ValueError, RuntimeError, OSError, yaml.YAMLError, rclpy.exceptions.ParameterException) as e:
+        rclpy.logging.get_logger('sim').fatal(f'cannot start: {_rcl_reason(e)}')
         rclpy.try_shutdown()
         return 2
     executor = EventsExecutor()
     executor.add_node(node)
+    gc.freeze()     # set-up objects out of the collector: no long GC pauses at 1 kHz
     try:
         while rclpy.ok():
             executor.spin_once(timeout_sec=0.1)

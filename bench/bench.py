@@ -1,0 +1,501 @@
+"""`make bench`: every vsd benchmark in one run, each figure next to the bare loop's.
+
+Prints a table and writes bench/latest.json. Sections, in this order:
+  bare       the ROS-free closed loop (model terms + Eq. (22) + mj_step), steps/s
+  inproc     lockstep, sim + controller + goal in one process, per executor (events, single):
+             steps/s and the round trip state published -> command back in the sim, us
+  multiproc  lockstep, sim and controller as two processes on loopback (and + goal: three)
+  realtime   the sim's 1 kHz timing loop alone (no ROS: the machine's limit), then real time with
+             sim + controller + goal + recorder as processes: period jitter, missed cycles,
+             real-time factor from the sim's ~/status, messages missing from the bag
+  bag        recorder and raw MCAP writer throughput, analysis read speed (bench/bench_bag.py)
+--quick shortens every figure (a CI smoke, < 2 min). Numbers from one run on a loaded machine
+are noisy: compare figures within one latest.json, not across machines or runs.
+
+Run: scripts/with-env.sh python bench/bench.py [--quick] [--only SECTION ...] [--out FILE]
+"""
+import argparse
+import json
+import os
+import platform
+import shutil
+import signal
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+# A private DDS domain, loopback only: the bench never sees a test run or a user's nodes.
+os.environ['ROS_DOMAIN_ID'] = os.environ.get('VSD_BENCH_DOMAIN_ID', str(200 + os.getpid() % 30))
+os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+os.environ.setdefault('RCUTILS_COLORIZED_OUTPUT', '0')
+
+HERE = Path(__file__).resolve().parent
+REPO = HERE.parent
+INSTALL = REPO / 'ros2_ws' / 'install'
+VSD = str(REPO / 'config' / 'vsd.yaml')
+FIG2 = str(REPO / 'config' / 'fig2.yaml')
+START_POSE = ['-p', 'initial_state:=pose', '-p', 'initial_position:=[0.25, -0.31, 0.1]',
+              '-p', 'initial_orientation_zxy_deg:=[90.0, -30.0, 0.0]']
+sys.path.insert(0, str(HERE))          # bench_core, bench_bag
+
+SECTIONS = ('bare', 'inproc', 'multiproc', 'realtime', 'bag')
+FULL = dict(bare_steps=20_000, inproc_s=5.0, multiproc_s=8.0, realtime_s=60.0,
+            recorder_msgs=50_000, raw_msgs=100_000, analysis_msgs=1_000_000)
+QUICK = dict(bare_steps=3_000, inproc_s=1.5, multiproc_s=3.0, realtime_s=6.0,
+             recorder_msgs=5_000, raw_msgs=20_000, analysis_msgs=100_000)
+TARGETS = {   # issue 7; a figure without a target is informative
+    'lockstep_inproc_rtf': ('>=', 10.0),
+    'lockstep_multiproc_rtf': ('>=', 2.0),
+    'ros_overhead_ratio': ('<=', 2.0),
+    'realtime_rtf': ('~', 1.0),
+    'realtime_period_jitter_us.p99': ('<=', 200.0),
+    'realtime_missed_cycles': ('<=', 0),
+    'recorder_lost_messages': ('<=', 0),
+    'analyze_msgs_per_s': ('>=', 1e6),
+}
+
+
+# ---- machine -------------------------------------------------------------------------------
+def machine():
+    import importlib.metadata
+    import mujoco
+    import numpy
+    model = platform.processor()
+    try:
+        model = next(line.split(':', 1)[1].strip() for line in open('/proc/cpuinfo')
+                     if line.startswith('model name'))
+    except (OSError, StopIteration):
+        pass
+    try:
+        commit = subprocess.run(['git', 'describe', '--always', '--dirty'], cwd=REPO,
+                                capture_output=True, text=True, timeout=10).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        commit = ''
+    return {
+        'cores': os.cpu_count(), 'cpu_model': model, 'machine': platform.machine(),
+        'kernel': platform.release(), 'python': platform.python_version(),
+        'rclpy': importlib.metadata.version('ros-jazzy-rclpy'),
+        'rmw': os.environ.get('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp'),
+        'mujoco': mujoco.__version__, 'numpy': numpy.__version__, 'commit': commit,
+        'load_average_at_start': [round(v, 2) for v in os.getloadavg()],
+    }
+
+
+# ---- bare loop -----------------------------------------------------------------------------
+def bench_bare(cfg):
+    from bench_core import _bare_loop_steps_per_s
+    from vsd_core import arm
+    desc = arm.load_description()
+    _bare_loop_steps_per_s(desc, 1000)                      # warm-up
+    runs = [_bare_loop_steps_per_s(desc, cfg['bare_steps']) for _ in range(3)]
+    return {'bare_loop_steps_per_s': round(statistics.median(runs))}
+
+
+# ---- lockstep in one process ---------------------------------------------------------------
+def _percentiles_us(samples_ns):
+    import numpy as np
+    if not samples_ns:
+        return {'p50': None, 'p99': None, 'max': None}
+    a = np.asarray(samples_ns, dtype=float) / 1e3
+    p50, p99 = np.percentile(a, [50, 99])
+    return {'p50': round(float(p50), 1), 'p99': round(float(p99), 1), 'max': round(float(a.max()), 1)}
+
+
+def lockstep_inproc(kind, seconds):
+    """Fig. 2 scenario, the three nodes on one `kind` executor, for `seconds` of wall time."""
+    import rclpy
+    from vsd_bringup.system import System
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    try:
+        system = System(param_files=[VSD, FIG2], context=ctx, executor=kind)
+        system.run_until(0.05, timeout=60.0)              # set-point in, stepping
+        sim = system.sim
+        # Round trip: the sim publishes state k ... the sim accepts the command answering it
+        # (controller and goal callbacks, the law and two DDS hops in between).
+        sent, rtt = [0], []
+        publish, advance = sim._state_pub.publish, sim._advance
+
+        def timed_publish(data):
+            sent[0] = time.perf_counter_ns()
+            publish(data)
+
+        def timed_advance(tau):
+            rtt.append(time.perf_counter_ns() - sent[0])
+            advance(tau)
+        sim._state_pub.publish, sim._advance = timed_publish, timed_advance
+        steps0, t0 = sim.stats['steps'], time.perf_counter()
+        while time.perf_counter() - t0 < seconds:
+            system.run_until(system.sim_time + 0.25, timeout=120.0)
+        elapsed, steps = time.perf_counter() - t0, sim.stats['steps'] - steps0
+        system.close()
+    finally:
+        rclpy.try_shutdown(context=ctx)
+    return {'steps_per_s': round(steps / elapsed), 'round_trip_us': _percentiles_us(rtt[1:])}
+
+
+def bench_inproc(cfg):
+    out = {'lockstep_inproc_steps_per_s': {}, 'lockstep_inproc_round_trip_us': {}}
+    for kind in ('events', 'single'):
+        r = lockstep_inproc(kind, cfg['inproc_s'])
+        out['lockstep_inproc_steps_per_s'][kind] = r['steps_per_s']
+        out['lockstep_inproc_round_trip_us'][kind] = r['round_trip_us']
+    out['lockstep_inproc_default_executor'] = 'events'
+    out['lockstep_inproc_rtf'] = round(out['lockstep_inproc_steps_per_s']['events'] / 1000.0, 2)
+    return out
+
+
+# ---- processes -----------------------------------------------------------------------------
+class Processes:
+    """Node executables started as `ros2 run` would, logs in a temp dir, SIGINT on exit."""
+
+    def __init__(self, tmp):
+        self.tmp, self.procs = Path(tmp), []
+
+    def start(self, pkg, exe, *args):
+        log = open(self.tmp / f'{exe}-{len(self.procs)}.log', 'w')
+        p = subprocess.Popen([str(INSTALL / pkg / 'lib' / pkg / exe), *args], stdout=log,
+                             stderr=subprocess.STDOUT, env=os.environ.copy())
+        self.procs.append((p, log))
+        return p
+
+    def stop(self):
+        for p, _ in self.procs:
+            if p.poll() is None:
+                p.send_signal(signal.SIGINT)
+        for p, log in self.procs:
+            try:
+                p.wait(timeout=15)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+            log.close()
+
+    def logs(self):
+        return '\n'.join(f'--- {Path(log.name).name}\n' + Path(log.name).read_text()[-2000:]
+                         for _, log in self.procs)
+
+
+class StatusWatch:
+    """Collects the sim's ~/status (SimStatus, ~1 Hz) with the wall time of arrival."""
+
+    def __init__(self):
+        import rclpy
+        from rclpy.experimental import EventsExecutor
+        from vsd_msgs.msg import SimStatus
+        self.ctx = rclpy.Context()
+        rclpy.init(context=self.ctx)
+        self.node = rclpy.create_node('bench_status', context=self.ctx)
+        self.executor = EventsExecutor(context=self.ctx)
+        self.executor.add_node(self.node)
+        self.status = []
+        self.node.create_subscription(SimStatus, 'sim/status',
+                                      lambda m: self.status.append((time.monotonic(), m)), 10)
+
+    def spin_until(self, condition, timeout):
+        deadline = time.monotonic() + timeout
+        while not condition() and time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.1)
+        return condition()
+
+    def stepping_windows(self, n_windows, timeout):
+        """Wait for the sim to step, skip one status window (start-up), then collect windows."""
+        if not self.spin_until(lambda: any(m.steps > 0 for _, m in self.status), timeout):
+            raise RuntimeError('the sim never stepped')
+        first = len(self.status) + 1
+        if not self.spin_until(lambda: len(self.status) > first + n_windows, n_windows * 3.0 + 10.0):
+            raise RuntimeError(f'only {len(self.status) - first} status windows')
+        return self.status[first:first + n_windows + 1]
+
+    def close(self):
+        import rclpy
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.ctx)
+
+
+def _rate(windows):
+    """(steps/s, real-time factor) between the first and last status of `windows`."""
+    (t0, a), (t1, b) = windows[0], windows[-1]
+    return (b.steps - a.steps) / (t1 - t0), (b.sim_time - a.sim_time) / (t1 - t0)
+
+
+def lockstep_multiproc(seconds, with_goal):
+    tmp = tempfile.mkdtemp(prefix='vsd_bench_mp_')
+    procs, watch = Processes(tmp), StatusWatch()
+    try:
+        if with_goal:      # the Fig. 2 scenario, as the demo runs it
+            ros = ['--ros-args', '--params-file', VSD, '--params-file', FIG2]
+            procs.start('vsd_sim', 'sim_node', *ros)
+            procs.start('vsd_controller', 'controller_node', *ros)
+            procs.start('vsd_controller', 'goal_node', *ros)
+        else:              # the controller holds the start pose: the same work per step
+            ros = ['--ros-args', '--params-file', VSD]
+            procs.start('vsd_sim', 'sim_node', *ros, *START_POSE)
+            procs.start('vsd_controller', 'controller_node', *ros)
+        windows = watch.stepping_windows(max(2, round(seconds)), 60.0)
+        steps_per_s, rtf = _rate(windows)
+    except RuntimeError as e:
+        raise RuntimeError(f'{e}\n{procs.logs()}') from None
+    finally:
+        watch.close()
+        procs.stop()
+        shutil.rmtree(tmp, ignore_errors=True)
+    return round(steps_per_s), round(rtf, 2)
+
+
+def bench_multiproc(cfg):
+    steps, rtf = lockstep_multiproc(cfg['multiproc_s'], with_goal=False)
+    steps3, rtf3 = lockstep_multiproc(cfg['multiproc_s'], with_goal=True)
+    return {'lockstep_multiproc_steps_per_s': steps, 'lockstep_multiproc_rtf': rtf,
+            'lockstep_multiproc_with_goal_steps_per_s': steps3,
+            'lockstep_multiproc_with_goal_rtf': rtf3}
+
+
+# ---- real time -----------------------------------------------------------------------------
+def _missing_stamps(path, topics, t0, t1):
+    """Per topic, the 1 ms stamps in [t0, t1] (sim time, s) that are not in the bag."""
+    import numpy as np
+    from vsd_bag.reader import BagReader
+    expected = set(range(round(t0 * 1e3), round(t1 * 1e3) + 1))
+    missing = {}
+    with BagReader(path) as r:
+        for topic in topics:
+            if topic not in r.topics:
+                missing[topic] = expected
+                continue
+            _, cols = r.columns(topic, ['header.stamp.sec', 'header.stamp.nanosec'])
+            ms = (cols['header.stamp.sec'].astype(np.int64) * 1000
+                  + cols['header.stamp.nanosec'].astype(np.int64) // 1_000_000)
+            missing[topic] = expected - set(ms.tolist())
+    return missing
+
+
+def timing_loop(seconds, priority=50, dt=1e-3):
+    """The sim's 1 kHz timing loop (sleep, then spin to the deadline) with nothing to do:
+    what this machine's scheduler allows, the physical limit of the real-time figures.
+    Returns (lateness per cycle in s, missed cycles); SCHED_FIFO `priority` like the sim's."""
+    import threading
+    late, missed = [], [0]
+
+    def loop():
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        except (AttributeError, OSError):
+            pass          # as the sim: normal scheduling
+        next_t = time.perf_counter() + dt
+        for _ in range(round(seconds / dt)):
+            remaining = next_t - time.perf_counter()
+            if remaining > 3e-4:
+                time.sleep(remaining - 3e-4)
+            while time.perf_counter() < next_t:
+                pass
+            lateness = time.perf_counter() - next_t
+            if lateness > dt:
+                missed[0] += 1
+                next_t = time.perf_counter()
+            late.append(lateness)
+            next_t += dt
+    t = threading.Thread(target=loop)
+    t.start()
+    t.join()
+    return late, missed[0]
+
+
+def bench_realtime(cfg):
+    """1 kHz real time through the processes a user starts, with the recorder recording all."""
+    import numpy as np
+    late, bare_missed = timing_loop(cfg['realtime_s'])
+    bare_p50, bare_p99 = np.percentile(late, [50, 99]) * 1e6
+    tmp = tempfile.mkdtemp(prefix='vsd_bench_rt_')
+    procs, watch = Processes(tmp), StatusWatch()
+    bag = Path(tmp) / 'bag'
+    try:
+        ros = ['--ros-args', '--params-file', VSD, '--params-file', FIG2]
+        procs.start('vsd_bag', 'record', '-o', str(bag), '--no-parameters')
+        procs.start('vsd_controller', 'controller_node', *ros)
+        procs.start('vsd_controller', 'goal_node', *ros)
+        procs.start('vsd_sim', 'sim_node', *ros, '-p', 'mode:=realtime',
+                    *[a for kv in cfg.get('realtime_sim_params', ()) for a in ('-p', kv)])
+        windows = watch.stepping_windows(max(2, round(cfg['realtime_s'])), 60.0)
+    except RuntimeError as e:
+        raise RuntimeError(f'{e}\n{procs.logs()}') from None
+    finally:
+        watch.close()
+        procs.stop()
+    try:
+        missing = _missing_stamps(bag, ['/joint_states', '/effort_command', '/controller/state'],
+                                  windows[0][1].sim_time, windows[-1][1].sim_time)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    # The sim publishes a state every step, so a gap in joint_states is the recorder's; the
+    # controller publishes a command and a state for each state it answers, so a stamp missing
+    # from one of the two only is the recorder's, one missing from both is a state the
+    # controller never answered (it did not get it, or rejected it).
+    cmd, state = missing['/effort_command'], missing['/controller/state']
+    lost = len(missing['/joint_states']) + len(cmd ^ state)
+    stats = [m for _, m in windows[1:]]
+    _, rtf = _rate(windows)
+    p50s = [m.period_jitter_p50 for m in stats]
+    return {
+        'realtime_seconds': len(stats),
+        # Each ~/status window holds ~1000 periods: p50 = median of the windows' medians,
+        # p99 = the worst window's p99 (an upper bound of the run's p99), max = the run's max.
+        'realtime_period_jitter_us': {'p50': round(1e6 * float(np.median(p50s)), 1),
+                                      'p99': round(1e6 * max(m.period_jitter_p99 for m in stats), 1),
+                                      'max': round(1e6 * max(m.period_jitter_max for m in stats), 1)},
+        'realtime_missed_cycles': int(windows[-1][1].missed_cycles - windows[0][1].missed_cycles),
+        'timing_loop_period_jitter_us': {'p50': round(float(bare_p50), 1), 'p99': round(float(bare_p99), 1),
+                                         'max': round(1e6 * max(late), 1)},
+        'timing_loop_missed_cycles': bare_missed,
+        'realtime_rtf': round(rtf, 3),
+        'recorder_lost_messages': lost,
+        'recorder_missing_by_topic': {t: len(v) for t, v in missing.items()},
+        'realtime_unanswered_states': len(cmd & state),
+    }
+
+
+# ---- bags ----------------------------------------------------------------------------------
+def bench_bag_section(cfg):
+    try:
+        import bench_bag
+    except ImportError as e:    # vsd_bag's bench missing: the other figures still stand
+        return {'bag_error': f'bench/bench_bag.py not importable: {e}'}
+    tmp = Path(tempfile.mkdtemp(prefix='vsd_bench_bag_'))
+    try:
+        payloads, stamps = bench_bag.joint_state_payloads(cfg['raw_msgs'])
+        raw = bench_bag.bench_raw_mcap(payloads, stamps, tmp)
+        rec_rate, sent, got = bench_bag.bench_recorder(payloads[:cfg['recorder_msgs']], tmp)
+        read_rate, read_total, _ = bench_bag.bench_analysis(cfg['analysis_msgs'], tmp)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return {'recorder_msgs_per_s': round(rec_rate), 'raw_mcap_msgs_per_s': round(raw),
+            'recorder_to_raw_mcap_ratio': round(rec_rate / raw, 3),
+            'recorder_burst_lost_messages': sent - got,
+            'analyze_msgs_per_s': round(read_rate), 'analyze_messages': read_total}
+
+
+# ---- report --------------------------------------------------------------------------------
+def _get(results, key):
+    value = results
+    for part in key.split('.'):
+        if not isinstance(value, dict) or part not in value:
+            return None
+        value = value[part]
+    return value
+
+
+def _verdict(key, value):
+    if key not in TARGETS or value is None:
+        return ''
+    op, target = TARGETS[key]
+    ok = {'>=': value >= target, '<=': value <= target, '~': abs(value - target) <= 0.005}[op]
+    return f"{'ok' if ok else 'SHORT'} (target {op} {target:g})"
+
+
+def _rows():
+    rows = [('bare loop, steps/s', 'bare_loop_steps_per_s')]
+    for kind in ('events', 'single'):
+        rows += [(f'lockstep in-process {kind}, steps/s', f'lockstep_inproc_steps_per_s.{kind}'),
+                 (f'  round trip p50 / p99, us', (f'lockstep_inproc_round_trip_us.{kind}.p50',
+                                                   f'lockstep_inproc_round_trip_us.{kind}.p99'))]
+    rows += [
+        ('lockstep in-process RTF (events)', 'lockstep_inproc_rtf'),
+        ('ros_overhead_ratio (bare / in-process)', 'ros_overhead_ratio'),
+        ('lockstep 2 processes, steps/s', 'lockstep_multiproc_steps_per_s'),
+        ('lockstep 2 processes RTF', 'lockstep_multiproc_rtf'),
+        ('lockstep 3 processes (+goal), steps/s', 'lockstep_multiproc_with_goal_steps_per_s'),
+        ('real time 1 kHz: seconds measured', 'realtime_seconds'),
+        ('  period jitter p50, us', 'realtime_period_jitter_us.p50'),
+        ('  period jitter p99 (worst 1 s), us', 'realtime_period_jitter_us.p99'),
+        ('  period jitter max, us', 'realtime_period_jitter_us.max'),
+        ('  missed cycles', 'realtime_missed_cycles'),
+        ('  RTF', 'realtime_rtf'),
+        ('  bare timing loop p99 / max, us', ('timing_loop_period_jitter_us.p99',
+                                             'timing_loop_period_jitter_us.max')),
+        ('  bare timing loop missed cycles', 'timing_loop_missed_cycles'),
+        ('  recorder lost messages', 'recorder_lost_messages'),
+        ('  states the controller did not answer', 'realtime_unanswered_states'),
+        ('recorder, msgs/s', 'recorder_msgs_per_s'),
+        ('raw MCAP writer, msgs/s', 'raw_mcap_msgs_per_s'),
+        ('analysis read, msgs/s', 'analyze_msgs_per_s'),
+    ]
+    return rows
+
+
+def _cells(results):
+    """(label, value text, verdict) per row of the table."""
+    for label, key in _rows():
+        if isinstance(key, tuple):
+            vals = [_get(results, k) for k in key]
+            yield label, ' / '.join('-' if v is None else f'{v:g}' for v in vals), ''
+        else:
+            v = _get(results, key)
+            text = '-' if v is None else (f'{v:,.0f}' if isinstance(v, (int, float)) and abs(v) >= 1000 else f'{v:g}')
+            yield label, text, _verdict(key, v)
+
+
+def _machine_line(results):
+    m = results['machine']
+    return (f"{m['cores']} cores {m['cpu_model']}, Python {m['python']}, rclpy {m['rclpy']}, "
+            f"MuJoCo {m['mujoco']}; load average {m['load_average_at_start'][0]} at the start, "
+            f"{m.get('load_average_at_end', ['?'])[0]} at the end; {results.get('started', '')}"
+            f"{', --quick' if results.get('quick') else ''}")
+
+
+def table(results):
+    lines = [f"{'figure':42s} {'value':>16s}  vs target", '-' * 76]
+    lines += [f'{label:42s} {text:>16s}  {verdict}' for label, text, verdict in _cells(results)]
+    return '\n'.join(lines + ['machine: ' + _machine_line(results)])
+
+
+def markdown_table(results):
+    lines = ['| figure | value | vs target |', '| --- | ---: | --- |']
+    lines += [f"| {label.strip()} | {text} | {verdict} |" for label, text, verdict in _cells(results)]
+    return '\n'.join(lines + ['', f'Machine: {_machine_line(results)}.'])
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    p.add_argument('--quick', action='store_true', help='short smoke of every figure (CI)')
+    p.add_argument('--only', nargs='+', choices=SECTIONS, help='run only these sections')
+    p.add_argument('--out', default=str(HERE / 'latest.json'))
+    p.add_argument('--realtime-seconds', type=float, help='length of the real-time run, s')
+    p.add_argument('--sim-param', action='append', default=[], metavar='NAME:=VALUE',
+                   help='extra sim parameter for the real-time run (repeatable)')
+    p.add_argument('--markdown', metavar='JSON', help='print the table of a results file as markdown and exit')
+    opts = p.parse_args(argv)
+    if opts.markdown:
+        print(markdown_table(json.loads(Path(opts.markdown).read_text())))
+        return 0
+    cfg = dict(QUICK if opts.quick else FULL, realtime_sim_params=opts.sim_param)
+    if opts.realtime_seconds:
+        cfg['realtime_s'] = opts.realtime_seconds
+    sections = opts.only or SECTIONS
+    results = {'quick': opts.quick, 'machine': machine(), 'realtime_sim_params': opts.sim_param,
+               'started': time.strftime('%Y-%m-%dT%H:%M:%S%z')}
+    runners = {'bare': bench_bare, 'inproc': bench_inproc, 'multiproc': bench_multiproc,
+               'realtime': bench_realtime, 'bag': bench_bag_section}
+    t_start = time.monotonic()
+    for name in sections:
+        t0 = time.monotonic()
+        print(f'bench: {name} ...', file=sys.stderr, flush=True)
+        results.update(runners[name](cfg))
+        results.setdefault('section_seconds', {})[name] = round(time.monotonic() - t0, 1)
+    if 'bare_loop_steps_per_s' in results and 'lockstep_inproc_steps_per_s' in results:
+        results['ros_overhead_ratio'] = round(
+            results['bare_loop_steps_per_s'] / results['lockstep_inproc_steps_per_s']['events'], 2)
+    results['machine']['load_average_at_end'] = [round(v, 2) for v in os.getloadavg()]
+    results['total_seconds'] = round(time.monotonic() - t_start, 1)
+    results['targets'] = {k: f'{op} {v:g}' for k, (op, v) in TARGETS.items()}
+    print(table(results))
+    Path(opts.out).write_text(json.dumps(results, indent=2) + '\n')
+    print(f'wrote {opts.out}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,138 @@
+"""Generate tests/FAULTS.md from the fault suite's own case tables (one row per test id).
+
+  scripts/with-env.sh python scripts/faults_md.py      (rewrites tests/FAULTS.md, prints the count)
+"""
+import importlib.util, os, sys
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+def load(name):
+    spec = importlib.util.spec_from_file_location(name, f'{REPO}/tests/{name}.py')
+    m = importlib.util.module_from_spec(spec); spec.loader.exec_module(m); return m
+G, S, C, P, B, L = (load(f'test_faults_{n}') for n in ('goals', 'states', 'commands', 'params', 'bags', 'cli'))
+rows = {}
+def row(area, case, expected, test):
+    rows.setdefault(area, []).append((case, expected, test))
+def tid(file, func, param=None):
+    return f'`test_faults_{file}.py::{func}' + (f'[{param}]' if param else '') + '`'
+
+A = 'Goals (`goal_pose` → goal node)'
+KEEP = 'rejected; GoalStatus REJECTED with the reason; set-point and goal_id unchanged, no `setpoint` published; ERROR on the log (throttled per kind)'
+for f in G.FIELDS:
+    for v in ('nan', 'inf', '-inf'):
+        row(A, f'`{f}` = {v.replace("nan", "NaN").replace("inf", "Inf")}', KEEP + ", reason names position/orientation and 'NaN/Inf'", tid('goals', 'test_non_finite_field_is_rejected', f'{f}-{v}'))
+row(A, 'zero quaternion (0, 0, 0, 0)', KEEP + ", reason 'zero quaternion'", tid('goals', 'test_zero_quaternion_is_rejected', 'zero'))
+row(A, 'quaternion of norm 1e-12', KEEP + ", reason 'zero quaternion'", tid('goals', 'test_zero_quaternion_is_rejected', 'norm-1e-12'))
+for p, case, why in (('unknown', "unknown `frame_id` 'map'", "names the two accepted frames"), ('empty', 'empty `frame_id`', "'empty frame_id'"),
+                     ('leading-slash', "`frame_id` '/base_link' (tf2 style)", 'unknown frame (frames are compared exactly)')):
+    row(A, case, KEEP + f', reason {why}', tid('goals', 'test_bad_frame_is_rejected', p))
+for p, case in (('beyond-1.5m', 'position 1.5 m out (beyond the reach sphere)'), ('below-base', 'position below the base (0, 0, -0.6) m'), ('far', 'position 1000 km away')):
+    row(A, case, KEEP + ", reason 'outside the reach'", tid('goals', 'test_out_of_reach_is_rejected', p))
+row(A, 'in reach as numbers, out of reach after world → base_link', KEEP + '; the reach check runs after the frame transform', tid('goals', 'test_world_frame_goal_out_of_reach_after_transform'))
+for p, s in (('x2', '2'), ('x0.5', '0.5'), ('x1e-3', '1e-3')):
+    row(A, f'non-unit quaternion (norm {s})', "accepted, normalised (set-point unit to 1e-12); WARN and GoalStatus.reason 'norm … normalised'", tid('goals', 'test_non_unit_quaternion_is_normalised', p))
+row(A, 'unit quaternion (control)', 'accepted, no warning, empty reason', tid('goals', 'test_unit_quaternion_is_not_reported'))
+row(A, '1 kHz goal flood: 1000 goals in ~1 s into the running system, every 10th NaN', 'every goal judged (900 accepted, 100 rejected); the latest good goal is the active set-point in goal node and controller; no bad set-point reaches the controller; torques finite and within limits; a few throttled log lines instead of 100; no conflict reported (one publisher)', tid('goals', 'test_goal_flood_at_1khz_is_absorbed'))
+row(A, 'two publishers (nodes operator_a, operator_b) alternate different goals', "detected: 5 conflicts counted, WARN once per warn_period, GoalStatus.reason 'conflicting goals: 3 publishers on /goal_pose (… /operator_a, /operator_b …)'; the latest goal wins", tid('goals', 'test_two_publishers_with_conflicting_goals_are_reported'))
+row(A, 'two publishers sending the same goal', 'no conflict (they agree)', tid('goals', 'test_two_publishers_agreeing_is_no_conflict'))
+row(A, 'one publisher changing its goal quickly', 'no conflict; the new goal is active', tid('goals', 'test_one_publisher_changing_its_goal_is_no_conflict'))
+
+A = 'States (`joint_states` → controller)'
+KEEP = 'rejected, no command for it; WARN `joint_states rejected: <reason>` (throttled); the next good state is answered; torques finite, within limits'
+texts = {'unknown-names': 'unknown joint names', 'missing-joint': 'a joint missing (6 names, 6 values)', 'duplicate-name': 'a duplicate name (joint1 twice, no joint7)',
+         'extra-joint': "an extra joint ('gripper', 8 values)", 'short-position': '6 positions for 7 names', 'long-position': '8 positions for 7 names',
+         'no-velocity': 'empty velocity', 'nan-position': 'NaN position', 'inf-velocity': '-Inf velocity', 'duplicate-stamp': 'duplicate stamp (same as the last answered)',
+         'out-of-order-stamp': 'out-of-order stamp (older than the last answered)'}
+for k, (_, reason) in S.BAD_STATES.items():
+    row(A, texts[k], KEEP + f" (reason '{reason}')", tid('states', 'test_bad_state_is_rejected_and_the_next_good_one_answered', k))
+row(A, 'joints in another order (shuffled, reversed, back)', 'reordered by name, not rejected: the command is bit-identical to the one for the ordered state', tid('states', 'test_joints_in_another_order_are_reordered'))
+for p, case in (('nan-position', 'NaN position'), ('world-frame', "frame 'world'"), ('zero-quaternion', 'zero quaternion')):
+    row(A, f'set-point with {case} published straight on `setpoint` (bypassing the goal node)', 'the controller rejects it too (ERROR `setpoint rejected`), keeps holding its pose; same torque as before', tid('states', 'test_bad_setpoint_on_the_setpoint_topic_is_rejected', p))
+row(A, 'sim paused via `sim/pause`', "no state → no command (the controller only answers states); after state_timeout WARN 'joint_states stale … not commanding until fresh states arrive'; on resume INFO 'joint_states resumed' and lockstep goes on without a command timeout", tid('states', 'test_paused_sim_makes_the_state_stale_and_resume_recovers'))
+row(A, 'sim process SIGKILLed mid-run (multi-process); then a new sim process', "no command after the kill, WARN 'joint_states stale', controller keeps running; the new sim (time back at 0) is taken as a restart (WARN 'time went back … a new sim, starting over') and controlled from its first state", tid('states', 'test_killed_sim_makes_the_state_stale_and_a_new_sim_is_controlled'))
+
+A = 'Commands (`effort_command` → sim)'
+KEEP = "rejected; the sim still steps (lockstep) with the last good command, which the next `joint_states.effort` shows; WARN `effort_command rejected (<reason>); keeping the last good command`; `rejected_commands` counted"
+texts = {'nan': 'NaN effort', '+inf': '+Inf effort', '-inf': '-Inf effort', 'short': '6 efforts', 'long': '8 efforts (and names)', 'empty': 'no efforts',
+         'unknown-names': 'unknown joint names', 'duplicate-name': 'a duplicate joint name', 'names-short': '6 names for 7 efforts'}
+for k, (_, _, reason) in C.BAD_COMMANDS.items():
+    row(A, texts[k], KEEP + f" (reason '{reason}')", tid('commands', 'test_bad_command_is_rejected_and_the_last_good_one_kept', k))
+for p, case in (('1e6', '+1e6 N m on every joint'), ('-1e6', '-1e6 N m on every joint'), ('1.5x-limits', '1.5 × the limits')):
+    row(A, case, "clamped to the effort limits (150, 150, 100, 100, 60, 60, 60) N m joint by joint and applied; WARN 'clamped'; `clamped_commands` counted", tid('commands', 'test_oversized_command_is_clamped_to_the_limits', p))
+row(A, 'one joint oversized', 'only that joint clamped, the others applied as sent', tid('commands', 'test_partly_oversized_command_clamps_only_those_joints'))
+row(A, 'joints in another order', 'reordered by name and applied', tid('commands', 'test_command_with_joints_in_another_order_is_reordered'))
+row(A, 'no names (positional command)', 'taken in joint1..joint7 order', tid('commands', 'test_command_without_names_is_taken_in_joint_order'))
+row(A, 'answer to an older state (wrong stamp)', "ignored (`stale_commands`), WARN '… ignored: waiting for t = …'; the sim waits for the right answer", tid('commands', 'test_answer_to_an_older_state_is_ignored'))
+row(A, 'bad first command (before any good one)', 'time does not start: the sim re-publishes t = 0 and steps only on the first good command', tid('commands', 'test_bad_first_command_does_not_start_time'))
+row(A, 'controller falls silent, `timeout_policy: zero`', "one step with zero torque per command_timeout, 1 ms apart, finite; WARN '… stepping with the zero policy'; when commands come back INFO '… timeout step(s): lockstep again'", tid('commands', 'test_silent_controller_meets_the_zero_policy_and_lockstep_resumes'))
+row(A, 'real-time mode: NaN and short commands', 'rejected; zero-order hold of the last good command continues', tid('commands', 'test_realtime_bad_command_keeps_the_held_one'))
+row(A, 'controller process SIGKILLed mid-run (multi-process), then a new controller process', "the sim applies `hold`: one step per command_timeout with the held command (identical efforts, 1 ms apart, finite, within limits), WARN 'no effort_command … stepping with the hold policy'; the new controller restores lockstep (INFO 'lockstep again'); no traceback", tid('commands', 'test_killed_controller_meets_the_timeout_policy_and_a_new_one_resumes_lockstep'))
+
+A = 'Parameters'
+texts = {'sim-broken-yaml': 'sim: params file with a YAML syntax error', 'sim-missing-file': 'sim: params file that does not exist',
+         'sim-bad-choice': 'sim: `mode: turbo`', 'sim-bad-type': 'sim: `mode: 5` (wrong type)', 'sim-below-range': 'sim: `command_timeout: -1.0`',
+         'sim-below-range-int': 'sim: `command_timeout: -1` (integer)', 'sim-wrong-length': 'sim: 2 initial joint positions',
+         'sim-unreachable-start': 'sim: initial pose out of reach (IK fails)', 'sim-missing-arm': 'sim: `arm_description` file missing',
+         'sim-broken-arm': 'sim: `arm_description` not valid YAML', 'controller-tabs-yaml': 'controller: params file indented with tabs',
+         'controller-list-yaml': 'controller: params file that is a list, not a mapping', 'controller-negative-gain': 'controller: `kp: -400`',
+         'controller-text-gain': "controller: `kp: stiff`", 'controller-c0-length': 'controller: `c0` with 2 values', 'controller-bad-choice': 'controller: `orientation_error: rodrigues`',
+         'controller-zero-timeout': 'controller: `state_timeout: 0`', 'controller-empty-arm': 'controller: `arm_description` file without the arm',
+         'goal-transform-length': 'goal: `world_to_base` with 3 values', 'goal-sequence-mismatch': 'goal: 2 sequence times, 1 pose',
+         'goal-sequence-order': 'goal: decreasing `sequence_times`', 'goal-zero-tolerance': 'goal: `position_tolerance: 0`',
+         'all_in_one-broken-yaml': 'all_in_one: params file with a YAML syntax error', 'all_in_one-bad-value': 'all_in_one: controller `co: nan`'}
+for k, (pkg, exe, args, text) in P.STARTUP.items():
+    row(A + ' at start-up (executables)', texts[k], f"exit 2, no traceback, one line: '{text}'", tid('params', 'test_invalid_startup_parameters_stop_the_executable', k))
+texts = {'sim-timeout-negative': 'sim `command_timeout` = -1', 'sim-policy-unknown': "sim `timeout_policy` = 'explode'", 'sim-mode-read-only': 'sim `mode` (read-only)',
+         'sim-warn-period-nan': 'sim `warn_period` = NaN', 'sim-warn-period-text': "sim `warn_period` = 'often'", 'controller-gain-negative': 'controller `cp` = -40',
+         'controller-gain-inf': 'controller `ko` = Inf', 'controller-limits-zero': 'controller `effort_limits` all 0', 'controller-c0-length': 'controller `c0` with 8 values',
+         'controller-timeout-zero': 'controller `state_timeout` = 0', 'controller-posture-huge': 'controller `posture_gain` = 1e9', 'controller-arm-read-only': 'controller `arm_description` (read-only)',
+         'goal-tolerance-negative': 'goal `position_tolerance` < 0', 'goal-transform-length': 'goal `world_to_base` with 6 values', 'goal-transform-nan': 'goal `world_to_base` with NaN',
+         'goal-sequence-mismatch': 'goal `sequence_times` without poses', 'goal-conflict-window': 'goal `conflict_window` = -1', 'goal-frame-type': 'goal `world_frame` = 5 (wrong type)'}
+for k, (node, name, bad, text) in P.RUNTIME.items():
+    text = text.replace('\\[', '[').replace('\\]', ']').replace('(out of range|: must be finite)', 'out of range')
+    row(A + ' at runtime (set_parameters)', texts[k], f"rejected, reason matches '{text}', old value kept (node and ROS parameter); WARN 'parameter change rejected' when our validation decides (rclpy's own range/type/read-only checks answer the caller only)", tid('params', 'test_invalid_runtime_value_is_rejected_and_the_old_one_kept', k))
+row(A + ' at runtime (set_parameters)', 'controller: atomic change kp = 800 with cp = -1', 'all rejected, kp stays 400 in the node and the law', tid('params', 'test_controller_rejects_the_whole_atomic_change_if_one_value_is_bad'))
+for n, name, good in (('sim', 'timeout_policy', 'zero'), ('controller', 'ko', '80.0'), ('goal', 'settle_time', '1.0')):
+    row(A + ' at runtime (set_parameters)', f'{n} `{name}` = {good} (control)', 'accepted and in effect', tid('params', 'test_valid_runtime_value_takes_effect', f'{n}-{name}-{good}'))
+
+A = 'Bags'
+row(A, 'recorder SIGKILLed while the system records at 1 kHz', "bag readable to its last complete chunk (stream read: stamps increasing); the reader says 'truncated … run record --recover'; `record --recover` exits 0 and keeps exactly the streamed messages; `analyze` reads the result; the system runs on", tid('bags', 'test_sigkilled_recorder_leaves_a_bag_readable_to_its_last_chunk'))
+row(A, 'full disk: a real 512 KiB tmpfs (root only, else skipped)', "record exits 1 with 'record: cannot write <file>: disk full; … run `record --recover <bag>`', no callback stack; data up to the failure reads from the full disk; a copy is recovered and opens with the same count", tid('bags', 'test_full_disk_stops_the_recorder_and_keeps_what_was_written'))
+row(A, 'full disk simulated (ENOSPC after 200 kB, recorder in the system process)', 'BagWriteError naming the file and the fix; the recorder stops, the control loop runs on; recovered bag opens', tid('bags', 'test_full_disk_simulated'))
+texts = {'truncated': 'bag cut at 60 %', 'no-footer': 'bag missing its last 10 bytes', 'corrupt-middle': '64 zero bytes in the middle (corrupt chunk)',
+         'foreign-binary': 'a PNG named .mcap', 'yaml-config': 'a YAML config file', 'empty-file': 'an empty .mcap', 'empty-dir': 'an empty directory',
+         'garbage-metadata': 'a directory with a broken metadata.yaml', 'missing': 'a path that does not exist'}
+for k, word in B.BAD_FILES.items():
+    for tool in ('analyze', 'play'):
+        row(A, f'`{tool}` given {texts[k]}', f"exit 1, one line '{tool}: <path>: <problem>'" + (f" ('{word}')" if word else '') + ', no traceback', tid('bags', 'test_bad_file_is_one_clear_error', f'{k}-{tool}'))
+
+A = 'Command lines'
+for k, (pkg, exe, args, text) in L.CASES.items():
+    a = ' '.join(args) if args else '(no arguments)'
+    row(A, f'`{exe} {a}`', f"usage + '{text}', exit 2, no traceback", tid('cli', 'test_bad_arguments_give_usage_and_exit_2', k))
+for pkg, exe in (('vsd_sim', 'sim_node'), ('vsd_controller', 'controller_node'), ('vsd_controller', 'goal_node')):
+    row(A, f'`{exe} -h`', 'usage with the ROS-arguments hint, exit 0', tid('cli', 'test_help_of_a_node_gives_usage_and_exit_0', f'{pkg}-{exe}'))
+
+n = sum(len(v) for v in rows.values())
+out = ['# Fault suite', '',
+       f'{n} cases, `tests/test_faults_*.py` (launch-free; multi-process where a process must die). Run: '
+       '`scripts/with-env.sh python -m pytest -q tests/test_faults_*.py`. Each case asserts the outcome '
+       '(no crash, no NaN, no torque beyond the limits, set-point unchanged, message counts, the log text).', '']
+for area, rs in rows.items():
+    out += [f'### {area}', '', '| case | expected behaviour | test |', '| --- | --- | --- |']
+    esc = lambda x: x.replace('|', '\\|')  # noqa: E731
+    out += [f'| {esc(c)} | {esc(e)} | {t} |' for c, e, t in rs]
+    out.append('')
+out += ['### Decisions behind the table', '',
+        '- **Conflicting goals** are inferred from the graph: rclpy 7.1.6 hands no publisher gid with a message, '
+        'and a message-info callback fails under the EventsExecutor (`SystemError`). Two *different* accepted goals '
+        'within `conflict_window` (1 s wall, 0 = off) while `goal_pose` has more than one publisher count as a '
+        'conflict; the latest goal still wins. An idle second publisher (e.g. RViz) can make a fast single stream look like one.',
+        '- **Stale state**: the controller answers states and nothing else, so it stops commanding the moment states stop; '
+        '`state_timeout` is when it *says* so. A state older than the last answered one is rejected, unless the state '
+        'had gone stale: then time went back because a new sim started, and the controller starts over with it.',
+        '- **Commands before the first good one** do not start sim time (a faulty controller cannot make the arm fall from its start pose).',
+        '- **Runtime parameters**: rclpy checks read-only flags, types and closed numeric ranges itself and answers the '
+        'caller (`ros2 param set`) with its reason; every other rule is the node\'s table, which also logs the rejection.',
+        '- **Log throttling**: every rejection is counted (the sim counts in `sim/status`, the goal node reports each in `goal/status`); the log gets at most one line '
+        'per kind per `warn_period` (1 s; the goal node adds how many it held back).', '']
+open(f'{REPO}/tests/FAULTS.md', 'w').write('\n'.join(out))
+print(n)

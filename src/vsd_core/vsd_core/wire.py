@@ -1,0 +1,247 @@
+"""CDR encoding and decoding of the 1 kHz topics without rclpy's message objects (ROS-free).
+
+Why: in rclpy every message crossing a topic is converted between a Python object and C
+(``convert_from_py`` / ``convert_to_py``, plus a Python ``__init__`` per nested message). In
+the lockstep loop that costs more than the physics and the control law together (a JointState
+/ EffortCommand ping-pong in one process: ~20 k round trips/s with objects, ~60 k/s with
+serialized bytes, measured on the 2-core dev machine). The nodes therefore publish
+``bytes`` built here and subscribe with ``raw=True``; the wire format is the standard one
+(XCDR1 little-endian, what rmw_fastrtps sends), so every other subscriber, the recorder and
+``ros2 topic echo`` see ordinary messages.
+
+- :class:`Layout` builds one ``struct.Struct`` for a message whose string contents and sequence
+  lengths are fixed, so that encoding is a single ``pack`` call.
+- :class:`JointStateEncoder`, :class:`EffortCommandEncoder` encode sensor_msgs/JointState and
+  vsd_msgs/EffortCommand; :func:`decode_joint_state` and :func:`decode_effort_command` return
+  read-only views with the attribute names of the messages (``msg.header.stamp.sec``,
+  ``msg.name``, ``msg.position`` ...), the float arrays as tuples (rclpy gives array.array).
+
+Decoders raise :class:`WireError` on anything they do not understand; the nodes then fall back
+to rclpy's own deserialization, so a valid message is never refused because of this module.
+"""
+from __future__ import annotations
+
+import struct
+
+ENCAPSULATION = b'\x00\x01\x00\x00'   # CDR, little endian; alignment counts from after it
+_ORIGIN = len(ENCAPSULATION)
+_U32 = struct.Struct('<I')
+_HEADER = struct.Struct('<iII')       # stamp.sec, stamp.nanosec, len(frame_id) + 1
+_DOUBLES = {}                         # n -> Struct('<nd')
+
+
+class WireError(ValueError):
+    """The bytes are not a message of the expected layout."""
+
+
+class Layout:
+    """A CDR message body as one ``struct`` format (XCDR1: primitives aligned to their size).
+
+    Fields are added in message order; a string or sequence adds its length word as a value to
+    pack, so the caller passes lengths and contents in the same order. Alignment padding is
+    inserted here.
+    """
+
+    def __init__(self):
+        self._parts = ['<']
+        self._offset = 0
+
+    def _align(self, size):
+        pad = -self._offset % size
+        if pad:
+            self._parts.append(f'{pad}x')
+            self._offset += pad
+
+    def scalar(self, code, count=1):
+        """``count`` primitives of struct ``code`` ('i', 'I', 'd', '?', ...)."""
+        size = struct.calcsize('<' + code)
+        self._align(size)
+        self._parts.append(f'{count}{code}' if count != 1 else code)
+        self._offset += size * count
+        return self
+
+    def string(self, text):
+        """A string of fixed content: packs (length + 1, bytes with the NUL)."""
+        self.scalar('I')
+        n = len(text.encode()) + 1
+        self._parts.append(f'{n}s')
+        self._offset += n
+        return self
+
+    def doubles(self, n):
+        """A float64[] of fixed length ``n``: packs (n, value_1, ..., value_n)."""
+        self.scalar('I')
+        if n:
+            self.scalar('d', n)
+        return self
+
+    def build(self):
+        return struct.Struct(''.join(self._parts))
+
+
+def _string_args(text):
+    b = text.encode() + b'\0'
+    return (len(b), b)
+
+
+def _header_layout(layout, frame_id):
+    return layout.scalar('i').scalar('I').string(frame_id)
+
+
+class JointStateEncoder:
+    """sensor_msgs/JointState with fixed joint names and 7-element (n-element) arrays."""
+
+    def __init__(self, names, frame_id=''):
+        n = len(names)
+        layout = _header_layout(Layout(), frame_id).scalar('I')
+        for name in names:
+            layout.string(name)
+        for _ in range(3):
+            layout.doubles(n)
+        self._struct = layout.build()
+        self._names = (*_string_args(frame_id), n, *[a for name in names for a in _string_args(name)])
+        self.n = n
+
+    def encode(self, ns, position, velocity, effort):
+        """Bytes of the message stamped ``ns`` (integer ns); sequences of n floats each."""
+        n = self.n
+        sec, nanosec = divmod(ns, 1_000_000_000)
+        return ENCAPSULATION + self._struct.pack(sec, nanosec, *self._names, n, *position, n, *velocity,
+                                                 n, *effort)
+
+
+class EffortCommandEncoder:
+    """vsd_msgs/EffortCommand (header, name[], effort[]) with fixed joint names."""
+
+    def __init__(self, names, frame_id=''):
+        n = len(names)
+        layout = _header_layout(Layout(), frame_id).scalar('I')
+        for name in names:
+            layout.string(name)
+        layout.doubles(n)
+        self._struct = layout.build()
+        self._names = (*_string_args(frame_id), n, *[a for name in names for a in _string_args(name)])
+        self.n = n
+
+    def encode(self, sec, nanosec, effort):
+        """Bytes of the command stamped (sec, nanosec); ``effort``: n floats, N m."""
+        return ENCAPSULATION + self._struct.pack(sec, nanosec, *self._names, self.n, *effort)
+
+
+# ---- decoding ------------------------------------------------------------------------------
+class Stamp:
+    """builtin_interfaces/Time as read from the wire."""
+    __slots__ = ('sec', 'nanosec')
+
+    def __init__(self, sec, nanosec):
+        self.sec, self.nanosec = sec, nanosec
+
+
+class Header:
+    """std_msgs/Header as read from the wire."""
+    __slots__ = ('stamp', 'frame_id')
+
+    def __init__(self, stamp, frame_id):
+        self.stamp, self.frame_id = stamp, frame_id
+
+
+class JointStateView:
+    """A decoded sensor_msgs/JointState: same attribute names, float arrays as tuples."""
+    __slots__ = ('header', 'name', 'position', 'velocity', 'effort')
+
+
+class EffortCommandView:
+    """A decoded vsd_msgs/EffortCommand: same attribute names, effort as a tuple."""
+    __slots__ = ('header', 'name', 'effort')
+
+
+def _aligned(offset, size):
+    return offset + (-(offset - _ORIGIN) % size)
+
+
+class _Reader:
+    """Sequential reads of one message; remembers the last string list it decoded, so the
+    joint names of a 1 kHz stream are compared as bytes instead of decoded every time."""
+
+    def __init__(self):
+        self._names_bytes = None
+        self._names = None
+
+    def header(self, data):
+        if len(data) < _ORIGIN + _HEADER.size or data[:2] != ENCAPSULATION[:2]:
+            raise WireError('not a little-endian CDR message')
+        sec, nanosec, n = _HEADER.unpack_from(data, _ORIGIN)
+        start = _ORIGIN + _HEADER.size
+        end = start + n
+        if n < 1 or end > len(data):
+            raise WireError('bad frame_id')
+        frame_id = data[start:end - 1].decode() if n > 1 else ''
+        return Header(Stamp(sec, nanosec), frame_id), end
+
+    def strings(self, data, offset):
+        offset = _aligned(offset, 4)
+        start = offset
+        (count,) = _U32.unpack_from(data, offset)
+        offset += 4
+        cached = self._names_bytes
+        if cached is not None and data[start:start + len(cached)] == cached:
+            return self._names, start + len(cached)
+        names = []
+        for _ in range(count):
+            offset = _aligned(offset, 4)
+            (n,) = _U32.unpack_from(data, offset)
+            end = offset + 4 + n
+            if n < 1 or end > len(data):
+                raise WireError('bad string')
+            names.append(data[offset + 4:end - 1].decode())
+            offset = end
+        self._names_bytes, self._names = bytes(data[start:offset]), names
+        return names, offset
+
+    @staticmethod
+    def doubles(data, offset):
+        offset = _aligned(offset, 4)
+        (n,) = _U32.unpack_from(data, offset)
+        offset += 4
+        if not n:
+            return (), offset
+        offset = _aligned(offset, 8)
+        end = offset + 8 * n
+        if end > len(data):
+            raise WireError('truncated float64[]')
+        s = _DOUBLES.get(n)
+        if s is None:
+            s = struct.Struct(f'<{n}d')
+            if n <= 64:             # the cache holds the usual sizes only
+                _DOUBLES[n] = s
+        return s.unpack_from(data, offset), end
+
+
+class JointStateDecoder(_Reader):
+    """``decode(data)`` -> :class:`JointStateView`; one decoder per subscription."""
+
+    def decode(self, data):
+        try:
+            m = JointStateView()
+            m.header, offset = self.header(data)
+            m.name, offset = self.strings(data, offset)
+            m.position, offset = self.doubles(data, offset)
+            m.velocity, offset = self.doubles(data, offset)
+            m.effort, offset = self.doubles(data, offset)
+        except (struct.error, UnicodeDecodeError) as e:
+            raise WireError(str(e)) from None
+        return m
+
+
+class EffortCommandDecoder(_Reader):
+    """``decode(data)`` -> :class:`EffortCommandView`; one decoder per subscription."""
+
+    def decode(self, data):
+        try:
+            m = EffortCommandView()
+            m.header, offset = self.header(data)
+            m.name, offset = self.strings(data, offset)
+            m.effort, offset = self.doubles(data, offset)
+        except (struct.error, UnicodeDecodeError) as e:
+            raise WireError(str(e)) from None
+        return m

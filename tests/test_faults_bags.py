@@ -1,0 +1,239 @@
+"""Fault suite, bags: a recorder killed with SIGKILL leaves a bag readable to its last chunk; a
+full disk stops the recorder with a clear error and what was written stays readable; a
+truncated, corrupt or foreign file given to `analyze` or `play` is one clear error line and
+exit status 1. Rows of tests/FAULTS.md."""
+import errno
+import os
+import shutil
+import signal
+import struct
+import subprocess
+import time
+
+import pytest
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+CONFIG = os.path.join(REPO, 'config')
+FIG2 = [os.path.join(CONFIG, 'vsd.yaml'), os.path.join(CONFIG, 'fig2.yaml')]
+# The system at 1 kHz of wall time: a steady stream that a recorder can keep up with.
+SYSTEM_ARGS = ['--ros-args', '--params-file', FIG2[0], '--params-file', FIG2[1], '-p', 'mode:=realtime']
+TOPICS = ['/joint_states', '/controller/state', '/effort_command', '/clock', '/setpoint']
+
+
+def stream_messages(mcap_path, topic):
+    """(log times, stamps) of `topic` read record by record (no summary needed), up to the
+    first torn or corrupt record; and the reason the reading stopped ('' at a clean end)."""
+    from mcap.records import Channel, Message
+    from mcap.stream_reader import StreamReader
+    channels, times, stamps, reason = {}, [], [], ''
+    with open(mcap_path, 'rb') as f:
+        try:
+            for record in StreamReader(f, validate_crcs=True).records:
+                if isinstance(record, Channel):
+                    channels[record.id] = record.topic
+                elif isinstance(record, Message) and channels.get(record.channel_id) == topic:
+                    sec, nsec = struct.unpack_from('<iI', record.data, 4)
+                    times.append(record.log_time)
+                    stamps.append(sec * 1_000_000_000 + nsec)
+        except Exception as exc:        # the torn tail: any reader error ends the readable part
+            reason = f'{type(exc).__name__}: {exc}'
+    return times, stamps, reason
+
+
+def mcap_file(bag):
+    files = sorted(bag.glob('*.mcap'))
+    return files[0] if files else None
+
+
+def wait_for_bytes(bag, size, proc, timeout=30.0):
+    """Wait until the bag's .mcap holds `size` bytes (some chunks) while `proc` runs."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and proc.popen.poll() is None:
+        f = mcap_file(bag)
+        if f is not None and f.stat().st_size >= size:
+            return True
+        time.sleep(0.05)
+    return False
+
+
+def assert_increasing_stamps(stamps):
+    assert stamps and all(b > a for a, b in zip(stamps, stamps[1:]))
+
+
+def test_sigkilled_recorder_leaves_a_bag_readable_to_its_last_chunk(processes, run_exe, tmp_path):
+    from vsd_bag.reader import BagError, BagReader
+    system = processes('vsd_bringup', 'all_in_one', *SYSTEM_ARGS)
+    bag = tmp_path / 'killed'
+    rec = processes('vsd_bag', 'record', '-o', str(bag), '--chunk-interval', '0.2', '--no-parameters', *TOPICS)
+    assert rec.wait_for('recording /controller/state', 30.0), rec.output
+    assert wait_for_bytes(bag, 150_000, rec), rec.output      # several chunks on disk
+    assert rec.kill(signal.SIGKILL) == -signal.SIGKILL
+    assert not (bag / 'metadata.yaml').exists()
+    with pytest.raises(BagError, match=r'truncated.*record --recover'):
+        BagReader(bag)
+    _, stamps, _ = stream_messages(mcap_file(bag), '/joint_states')
+    assert len(stamps) > 50
+    assert_increasing_stamps(stamps)
+    r = run_exe('vsd_bag', 'record', '--recover', str(bag))
+    assert r.returncode == 0 and 'messages on' in r.stdout, r.stdout + r.stderr
+    with BagReader(bag) as reader:
+        assert reader.topics['/joint_states'].count == len(stamps)   # every complete chunk
+        assert reader.topics['/controller/state'].count > 100
+    r = run_exe('vsd_bag', 'analyze', str(bag), '--no-figures', '-o', str(tmp_path / 'report'), timeout=120)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert system.popen.poll() is None                      # the system never noticed
+
+
+@pytest.fixture
+def small_disk(tmp_path):
+    """A 512 KiB tmpfs (needs root: mount), unmounted after the test."""
+    disk = tmp_path / 'disk'
+    disk.mkdir()
+    if os.geteuid() != 0 or shutil.which('mount') is None:
+        pytest.skip('mounting a tmpfs needs root; test_full_disk_simulated covers the case')
+    r = subprocess.run(['mount', '-t', 'tmpfs', '-o', 'size=512k', 'tmpfs', str(disk)],
+                       capture_output=True, text=True)
+    if r.returncode != 0:
+        pytest.skip(f'cannot mount a tmpfs here ({r.stderr.strip()}); test_full_disk_simulated covers the case')
+    yield disk
+    subprocess.run(['umount', '-l', str(disk)], capture_output=True)
+
+
+def test_full_disk_stops_the_recorder_and_keeps_what_was_written(processes, run_exe, small_disk, tmp_path):
+    """A real full disk: the recorder exits 1 naming the file and the fix; the bag on the full
+    disk reads up to the failure; a copy elsewhere is recovered and opens."""
+    from vsd_bag.reader import BagReader
+    processes('vsd_bringup', 'all_in_one', *SYSTEM_ARGS)
+    bag = small_disk / 'run'
+    rec = processes('vsd_bag', 'record', '-o', str(bag), '--chunk-interval', '0.2', '--no-parameters', *TOPICS)
+    assert rec.wait_for('recording /controller/state', 30.0), rec.output
+    code = rec.popen.wait(timeout=60)
+    out = rec.output
+    assert code == 1, out
+    assert f'record: cannot write {bag}/run_0.mcap: disk full' in out, out
+    assert f'record --recover {bag}' in out and 'Traceback' not in out, out
+    assert 'Error occurred at' not in out and 'Exception in' not in out, out   # no callback stack
+    _, stamps, reason = stream_messages(mcap_file(bag), '/joint_states')
+    assert len(stamps) > 50 and reason                     # readable up to the torn end
+    assert_increasing_stamps(stamps)
+    copy = tmp_path / 'copy'
+    shutil.copytree(bag, copy)
+    r = run_exe('vsd_bag', 'record', '--recover', str(copy))
+    assert r.returncode == 0, r.stdout + r.stderr
+    with BagReader(copy) as reader:
+        assert reader.topics['/joint_states'].count == len(stamps)
+
+
+def test_full_disk_simulated(context, monkeypatch, tmp_path):
+    """ENOSPC after 200 kB of bag, the recorder in the system's own process: the error names
+    the file, the recorder stops, the control loop runs on, the bag is recovered."""
+    from vsd_bag.reader import BagReader
+    from vsd_bag.record import Recorder
+    from vsd_bag.writer import BagWriteError, recover
+    from vsd_bringup.system import System
+    fds, real_write = [], os.write
+
+    def opener(path, flags, mode):
+        fds.append(os.open(path, flags, mode))
+        return fds[-1]
+
+    def write(fd, data):
+        if fds and fd == fds[0] and os.fstat(fd).st_size + len(data) > 200_000:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        return real_write(fd, data)
+
+    system = System(param_files=FIG2, context=context)
+    rec = Recorder(output=tmp_path / 'full', topics=TOPICS, context=context, opener=opener,
+                   chunk_interval=0.05, snapshot_parameters=False, discovery_period=0.1)
+    system.add_node(rec)
+    monkeypatch.setattr(os, 'write', write)
+    try:
+        with pytest.raises(BagWriteError, match=r'full_0\.mcap: disk full.*record --recover'):
+            system.run_until(60.0, timeout=60.0)
+        t = system.sim_time
+        system.run_until(t + 0.2, timeout=30.0)             # the loop is not held up by it
+    finally:
+        monkeypatch.undo()
+        steps = system.sim.stats['steps']
+        system.close()
+    assert isinstance(rec.error, BagWriteError) and steps > 200
+    assert recover(tmp_path / 'full').messages > 0
+    with BagReader(tmp_path / 'full') as reader:
+        assert reader.topics['/joint_states'].count > 100
+
+
+# ---- bad files -----------------------------------------------------------------------------
+@pytest.fixture(scope='module')
+def bad_files(tmp_path_factory):
+    """A good bag and damaged or foreign variants of it: kind -> path."""
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import JointState
+    from vsd_bag.writer import BagWriter, qos_profile
+    d = tmp_path_factory.mktemp('bags')
+    good = d / 'good'
+    with BagWriter(good, chunk_size=4096) as bag:
+        ch = bag.add_topic('/joint_states', 'sensor_msgs/msg/JointState', [qos_profile()])
+        for k in range(2000):
+            m = JointState(name=[f'joint{i}' for i in range(1, 8)], position=[k * 1e-3] * 7,
+                           velocity=[0.0] * 7, effort=[0.0] * 7)
+            m.header.stamp.sec, m.header.stamp.nanosec = divmod(k * 1_000_000, 10**9)
+            bag.write(ch, k * 1_000_000, serialize_message(m))
+    mcap = mcap_file(good)
+    size = mcap.stat().st_size
+    paths = {}
+
+    def variant(name, transform):
+        target = d / name
+        shutil.copytree(good, target)
+        f = mcap_file(target)
+        transform(f)
+        paths[name] = target
+
+    variant('truncated', lambda f: os.truncate(f, int(size * 0.6)))
+    variant('no-footer', lambda f: os.truncate(f, size - 10))
+
+    def corrupt(f):
+        data = bytearray(f.read_bytes())
+        mid = len(data) // 2
+        data[mid:mid + 64] = bytes(64)
+        f.write_bytes(bytes(data))
+    variant('corrupt-middle', corrupt)
+    (d / 'picture.mcap').write_bytes(b'\x89PNG\r\n\x1a\n' + bytes(200))
+    paths['foreign-binary'] = d / 'picture.mcap'
+    paths['yaml-config'] = os.path.join(CONFIG, 'vsd.yaml')
+    (d / 'empty.mcap').write_bytes(b'')
+    paths['empty-file'] = d / 'empty.mcap'
+    (d / 'empty-dir').mkdir()
+    paths['empty-dir'] = d / 'empty-dir'
+    (d / 'bad-meta').mkdir()
+    (d / 'bad-meta' / 'metadata.yaml').write_text('rosbag2_bagfile_information: [\n')
+    paths['garbage-metadata'] = d / 'bad-meta'
+    paths['missing'] = d / 'no-such-bag'
+    return paths
+
+
+BAD_FILES = {
+    'truncated': 'truncated',
+    'no-footer': 'truncated',
+    'corrupt-middle': '',
+    'foreign-binary': 'not an MCAP file',
+    'yaml-config': 'not an MCAP file',
+    'empty-file': '',
+    'empty-dir': 'not a bag',
+    'garbage-metadata': '',
+    'missing': 'no such file or directory',
+}
+
+
+@pytest.mark.parametrize('tool', ['analyze', 'play'])
+@pytest.mark.parametrize('kind', list(BAD_FILES))
+def test_bad_file_is_one_clear_error(bad_files, run_exe, tool, kind):
+    path = str(bad_files[kind])
+    args = [path, '--no-figures', '-o', path + '_report'] if tool == 'analyze' else [path]
+    r = run_exe('vsd_bag', tool, *args, timeout=60)
+    err = r.stderr.strip()
+    assert r.returncode == 1, (r.returncode, r.stdout, err)
+    assert 'Traceback' not in r.stdout + err, err
+    lines = [ln for ln in err.splitlines() if not ln.startswith('[')]   # ROS log lines aside
+    assert len(lines) == 1 and lines[0].startswith(f'{tool}: '), err
+    assert os.path.basename(path) in lines[0] and BAD_FILES[kind] in lines[0], err

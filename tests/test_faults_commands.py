@@ -1,0 +1,216 @@
+"""Fault suite, commands: a bad `effort_command` never reaches the physics (rejected, or clamped
+to the effort limits) and the sim keeps stepping with the last good command; a controller
+that dies mid-run meets the timeout policy, and lockstep resumes when a new controller
+process starts. Rows of tests/FAULTS.md."""
+import os
+import signal
+import time
+
+import numpy as np
+import pytest
+from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from vsd_msgs.msg import EffortCommand
+
+from vsd_core.arm import JOINT_NAMES, load_description
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+PRODUCTION = os.path.join(REPO, 'config', 'vsd.yaml')
+DATA_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+NAMES = list(JOINT_NAMES)
+LIMITS = np.array(load_description().effort_limit, dtype=float)
+TAU_A = np.array([0.5, -0.5, 0.2, 0.1, 0.0, 0.05, -0.02])
+TAU_B = np.array([-0.3, 0.4, 0.0, -0.1, 0.02, 0.0, 0.01])
+NAN, INF = float('nan'), float('inf')
+
+
+def stamp_ns(msg):
+    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+
+@pytest.fixture
+def sim_rig(context, executor, spin, collector, request):
+    """A sim node (overrides from the `sim_params` marker) and a scripted stand-in controller."""
+    from vsd_sim.sim_node import SimNode
+    marker = request.node.get_closest_marker('sim_params')
+    overrides = [Parameter(k, value=v) for k, v in (marker.args[0] if marker else {}).items()]
+    sim = SimNode(context=context, parameter_overrides=overrides)
+    executor.add_node(sim)
+    col = collector({'joint_states': JointState})
+    pub = col.node.create_publisher(EffortCommand, 'effort_command', DATA_QOS)
+    states = col.msgs['joint_states']
+    assert spin(executor, lambda: pub.get_subscription_count() > 0 and states, 10.0)
+
+    class Rig:
+        node = sim
+
+        def command(self, effort, names=NAMES, stamp_of=None):
+            m = EffortCommand(name=list(names), effort=[float(v) for v in effort])
+            m.header.stamp = (stamp_of or states[-1]).header.stamp
+            pub.publish(m)
+
+        def step(self, effort, names=NAMES):
+            """Answer the newest state with `effort`; return the state the sim publishes next."""
+            last = stamp_ns(states[-1])
+            self.command(effort, names)
+            assert spin(executor, lambda: stamp_ns(states[-1]) > last, 10.0), 'the sim did not step'
+            return states[-1]
+
+        states = col.msgs['joint_states']
+
+    yield Rig()
+    sim.destroy_node()
+
+
+def effort(state):
+    return np.array(state.effort)
+
+
+def assert_finite(states):
+    for s in states:
+        assert np.all(np.isfinite(s.position)) and np.all(np.isfinite(s.velocity))
+        assert np.all(np.isfinite(s.effort)) and np.all(np.abs(s.effort) <= LIMITS + 1e-9)
+
+
+BAD_COMMANDS = {
+    'nan': ([0.1, NAN, 0.0, 0.0, 0.0, 0.0, 0.0], NAMES, 'non-finite effort'),
+    '+inf': ([0.0] * 6 + [INF], NAMES, 'non-finite effort'),
+    '-inf': ([-INF] + [0.0] * 6, NAMES, 'non-finite effort'),
+    'short': ([0.1] * 6, NAMES[:6], 'expected 7 efforts, got 6'),
+    'long': ([0.1] * 8, NAMES + ['joint8'], 'expected 7 efforts, got 8'),
+    'empty': ([], [], 'expected 7 efforts, got 0'),
+    'unknown-names': ([0.1] * 7, [f'j{i}' for i in range(7)], 'do not match'),
+    'duplicate-name': ([0.1] * 7, NAMES[:6] + ['joint1'], 'do not match'),
+    'names-short': ([0.1] * 7, NAMES[:6], 'do not match'),
+}
+
+
+@pytest.mark.parametrize('case', list(BAD_COMMANDS))
+def test_bad_command_is_rejected_and_the_last_good_one_kept(sim_rig, case, capfd):
+    values, names, reason = BAD_COMMANDS[case]
+    s1 = sim_rig.step(TAU_A)
+    s2 = sim_rig.step(values, names)                 # it still steps, with the last good one
+    s3 = sim_rig.step(TAU_B)
+    assert [stamp_ns(s) for s in (s1, s2, s3)] == [1_000_000, 2_000_000, 3_000_000]
+    assert np.allclose(effort(s1), TAU_A) and np.array_equal(effort(s2), effort(s1))
+    assert np.allclose(effort(s3), TAU_B)
+    assert sim_rig.node.stats['rejected_commands'] == 1 and sim_rig.node.stats['steps'] == 3
+    assert_finite(sim_rig.states)
+    err = capfd.readouterr().err
+    assert 'effort_command rejected' in err and reason in err and 'keeping the last good command' in err
+
+
+@pytest.mark.parametrize('scale', [1e6, -1e6, 1.5], ids=['1e6', '-1e6', '1.5x-limits'])
+def test_oversized_command_is_clamped_to_the_limits(sim_rig, scale, capfd):
+    sim_rig.step(TAU_A)
+    s = sim_rig.step(scale * (LIMITS if abs(scale) < 10 else np.ones(7)))
+    assert np.array_equal(effort(s), np.sign(scale) * LIMITS)
+    assert sim_rig.node.stats['clamped_commands'] == 1 and sim_rig.node.stats['rejected_commands'] == 0
+    assert_finite(sim_rig.states)
+    assert 'effort_command clamped to the effort limits' in capfd.readouterr().err
+
+
+def test_partly_oversized_command_clamps_only_those_joints(sim_rig):
+    sim_rig.step(TAU_A)
+    tau = TAU_B.copy()
+    tau[3] = 1e4
+    s = sim_rig.step(tau)
+    expected = TAU_B.copy()
+    expected[3] = LIMITS[3]
+    assert np.allclose(effort(s), expected)
+
+
+def test_command_with_joints_in_another_order_is_reordered(sim_rig):
+    order = [3, 0, 6, 1, 5, 2, 4]
+    s = sim_rig.step(TAU_A[order], [NAMES[i] for i in order])
+    assert np.allclose(effort(s), TAU_A) and sim_rig.node.stats['rejected_commands'] == 0
+
+
+def test_command_without_names_is_taken_in_joint_order(sim_rig):
+    s = sim_rig.step(TAU_A, names=[])
+    assert np.allclose(effort(s), TAU_A)
+
+
+def test_answer_to_an_older_state_is_ignored(sim_rig, executor, spin, capfd):
+    s1 = sim_rig.step(TAU_A)
+    first = sim_rig.states[0]
+    sim_rig.command(TAU_B, stamp_of=first)          # answers t = 0, the sim waits for t = 1 ms
+    assert spin(executor, lambda: sim_rig.node.stats['stale_commands'] == 1, 10.0)
+    assert stamp_ns(sim_rig.states[-1]) == stamp_ns(s1) and sim_rig.node.stats['steps'] == 1
+    s2 = sim_rig.step(TAU_B)
+    assert np.allclose(effort(s2), TAU_B)
+    assert 'ignored: waiting for t = 0.001 s' in capfd.readouterr().err
+
+
+def test_bad_first_command_does_not_start_time(sim_rig, executor, spin):
+    """Before any good command the sim stands still (re-publishing t = 0) instead of stepping."""
+    sim_rig.command([NAN] * 7)
+    assert spin(executor, lambda: sim_rig.node.stats['rejected_commands'] == 1, 10.0)
+    n = len(sim_rig.states)
+    assert spin(executor, lambda: len(sim_rig.states) > n, 5.0)   # re-published, not stepped
+    assert sim_rig.node.stats['steps'] == 0 and all(stamp_ns(s) == 0 for s in sim_rig.states)
+    s = sim_rig.step(TAU_A)
+    assert stamp_ns(s) == 1_000_000 and np.allclose(effort(s), TAU_A)
+
+
+@pytest.mark.sim_params({'command_timeout': 0.05, 'timeout_policy': 'zero'})
+def test_silent_controller_meets_the_zero_policy_and_lockstep_resumes(sim_rig, executor, spin, capfd):
+    for _ in range(5):
+        sim_rig.step(TAU_A)
+    assert spin(executor, lambda: stamp_ns(sim_rig.states[-1]) >= 8_000_000, 10.0)
+    assert sim_rig.node.stats['command_timeouts'] >= 3
+    timed_out = [s for s in sim_rig.states if stamp_ns(s) > 5_000_000]
+    assert len(timed_out) >= 3 and all(np.array_equal(effort(s), np.zeros(7)) for s in timed_out)
+    ns = [stamp_ns(s) for s in sim_rig.states[-4:]]
+    assert np.all(np.diff(ns) == 1_000_000)                  # one step per timeout, no jumps
+    s = sim_rig.step(TAU_B)
+    assert np.allclose(effort(s), TAU_B)
+    assert_finite(sim_rig.states)
+    err = capfd.readouterr().err
+    assert 'within 0.05 s: stepping with the zero policy' in err
+    assert 'timeout step(s): lockstep again' in err
+
+
+@pytest.mark.sim_params({'mode': 'realtime'})
+def test_realtime_bad_command_keeps_the_held_one(sim_rig, executor, spin):
+    """Real time: zero-order hold of the last good command through a NaN and a short one."""
+    sim_rig.command(TAU_A)
+    assert spin(executor, lambda: np.allclose(effort(sim_rig.states[-1]), TAU_A), 10.0)
+    sim_rig.command([NAN] * 7)
+    sim_rig.command([1.0] * 3, NAMES[:3])
+    assert spin(executor, lambda: sim_rig.node.stats['rejected_commands'] == 2, 10.0)
+    n = len(sim_rig.states)
+    assert spin(executor, lambda: len(sim_rig.states) > n + 50, 10.0)
+    assert all(np.allclose(effort(s), TAU_A) for s in sim_rig.states[n:])
+    assert_finite(sim_rig.states)
+
+
+def test_killed_controller_meets_the_timeout_policy_and_a_new_one_resumes_lockstep(
+        processes, collector, executor, spin):
+    """Multi-process: SIGKILL the controller mid-run; the sim steps with the held command once
+    per command_timeout, stays finite, logs it; a new controller process restores lockstep."""
+    ros = ['--ros-args', '--params-file', PRODUCTION]
+    col = collector({'joint_states': JointState})
+    states = col.msgs['joint_states']
+    sim = processes('vsd_sim', 'sim_node', *ros, '-p', 'command_timeout:=0.2')
+    controller = processes('vsd_controller', 'controller_node', *ros)
+    spin_a_bit = lambda: executor.spin_once(timeout_sec=0.02)  # noqa: E731
+    assert spin(executor, lambda: len(states) > 300, 30.0), sim.output + controller.output
+    assert controller.kill(signal.SIGKILL) == -signal.SIGKILL
+    t_kill = time.monotonic()
+    assert sim.wait_for('stepping with the hold policy', 10.0, spin_a_bit), sim.output
+    spin(executor, lambda: False, 0.1)
+    n_kill = len(states)
+    assert spin(executor, lambda: len(states) >= n_kill + 3, 10.0)
+    held = states[n_kill:]
+    assert all(np.array_equal(effort(s), effort(held[0])) for s in held)   # the held command
+    assert np.all(np.diff([stamp_ns(s) for s in held]) == 1_000_000)
+    # About one step per command_timeout: the sim did not run on without a controller.
+    assert len(held) <= (time.monotonic() - t_kill) / 0.2 + 2
+    processes('vsd_controller', 'controller_node', *ros)
+    assert sim.wait_for('lockstep again', 20.0, spin_a_bit), sim.output
+    n_back = len(states)
+    assert spin(executor, lambda: len(states) > n_back + 300, 30.0), sim.output
+    assert_finite(states)
+    assert sim.popen.poll() is None and 'Traceback' not in sim.output

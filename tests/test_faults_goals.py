@@ -1,0 +1,236 @@
+"""Fault suite, goals: every bad `goal_pose` is rejected with its reason and leaves the set-point
+unchanged; a non-unit quaternion is normalised; a 1 kHz goal flood is absorbed; two publishers
+that disagree are detected and reported. Rows of tests/FAULTS.md."""
+import os
+import time
+
+import numpy as np
+import pytest
+import rclpy
+from geometry_msgs.msg import PoseStamped
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import JointState
+from vsd_msgs.msg import EffortCommand, GoalStatus
+
+from vsd_core import euler, quaternion
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+PRODUCTION = os.path.join(REPO, 'config', 'vsd.yaml')
+GOOD_X = (0.35, -0.31, 0.3)
+GOOD_Q = tuple(quaternion.to_xyzw(euler.zxy_to_quaternion(np.radians([90.0, 25.0, 0.0]))))
+OTHER_X = (0.3, -0.35, 0.25)
+NAN, INF = float('nan'), float('inf')
+FIELDS = [f'position.{a}' for a in 'xyz'] + [f'orientation.{a}' for a in 'xyzw']
+
+
+def pose(x=GOOD_X, q=GOOD_Q, frame='base_link'):
+    m = PoseStamped()
+    m.header.frame_id = frame
+    m.pose.position.x, m.pose.position.y, m.pose.position.z = x
+    o = m.pose.orientation
+    o.x, o.y, o.z, o.w = q
+    return m
+
+
+def position(sp):
+    p = sp.pose.position
+    return np.array([p.x, p.y, p.z])
+
+
+@pytest.fixture
+def rig(context, executor, spin, collector):
+    """A goal node (world = base_link moved 0.1 m down), a sender and a listener."""
+    from vsd_controller.goal_node import GoalNode
+    goal = GoalNode(context=context, parameter_overrides=[
+        Parameter('world_to_base', value=[0.0, 0.0, 0.1, 0.0, 0.0, 0.0, 1.0])])
+    executor.add_node(goal)
+    col = collector({'setpoint': PoseStamped, 'goal/status': GoalStatus})
+    pub = col.node.create_publisher(PoseStamped, 'goal_pose', 10)
+    assert spin(executor, lambda: pub.get_subscription_count() > 0, 10.0)
+
+    class Rig:
+        node, setpoints, statuses = goal, col.msgs['setpoint'], col.msgs['goal/status']
+
+        def send(self, msg, expect, publisher=None):
+            """Publish `msg`, wait for a new set-point ('setpoint') or a REJECTED status."""
+            n_sp, n_st = len(self.setpoints), len(self.statuses)
+            (publisher or pub).publish(msg)
+            if expect == 'setpoint':
+                # The set-point, then the status that announces it (same callback).
+                assert spin(executor, lambda: len(self.setpoints) > n_sp and any(
+                    s.goal_id == goal._goal_id for s in self.statuses[n_st:]), 10.0), 'no set-point'
+            else:
+                assert spin(executor, lambda: any(s.status == GoalStatus.STATUS_REJECTED
+                                                  for s in self.statuses[n_st:]), 10.0), 'no rejection'
+            return self.statuses[n_st:]
+
+    yield Rig()
+    goal.destroy_node()
+
+
+def assert_rejected_and_unchanged(rig, msg, reason_words, capfd):
+    """Accept a good goal, send `msg`: REJECTED with the reason, set-point untouched, logged."""
+    rig.send(pose(), 'setpoint')
+    good = rig.node._setpoint
+    statuses = rig.send(msg, 'rejected')
+    rejected = [s for s in statuses if s.status == GoalStatus.STATUS_REJECTED][0]
+    for word in reason_words:
+        assert word in rejected.reason, (word, rejected.reason)
+    assert rejected.goal_id == 1 and rejected.setpoint == good   # the status names the kept one
+    assert rig.node._setpoint is good and len(rig.setpoints) == 1
+    assert rig.node.counts == dict(accepted=1, rejected=1, normalised=0, conflicts=0)
+    assert statuses[-1].status == GoalStatus.STATUS_REJECTED
+    err = capfd.readouterr().err
+    assert 'goal_pose rejected' in err and 'the set-point stays unchanged' in err, err
+    return rejected
+
+
+@pytest.mark.parametrize('value', [NAN, INF, -INF], ids=['nan', 'inf', '-inf'])
+@pytest.mark.parametrize('field', FIELDS)
+def test_non_finite_field_is_rejected(rig, field, value, capfd):
+    msg = pose()
+    part, axis = field.split('.')
+    setattr(getattr(msg.pose, part), axis, value)
+    assert_rejected_and_unchanged(rig, msg, [part, 'NaN/Inf'], capfd)
+
+
+@pytest.mark.parametrize('q, words', [
+    ((0.0, 0.0, 0.0, 0.0), ['zero quaternion']),
+    ((1e-12, 0.0, 0.0, 0.0), ['zero quaternion']),
+], ids=['zero', 'norm-1e-12'])
+def test_zero_quaternion_is_rejected(rig, q, words, capfd):
+    assert_rejected_and_unchanged(rig, pose(q=q), words, capfd)
+
+
+@pytest.mark.parametrize('frame, words', [
+    ('map', ["unknown frame 'map'", 'base_link', 'world']),
+    ('', ['empty frame_id']),
+    ('/base_link', ["unknown frame '/base_link'"]),
+], ids=['unknown', 'empty', 'leading-slash'])
+def test_bad_frame_is_rejected(rig, frame, words, capfd):
+    assert_rejected_and_unchanged(rig, pose(frame=frame), words, capfd)
+
+
+@pytest.mark.parametrize('x', [(1.5, -0.31, 0.3), (0.0, 0.0, -0.6), (0.0, -1e6, 0.0)],
+                         ids=['beyond-1.5m', 'below-base', 'far'])
+def test_out_of_reach_is_rejected(rig, x, capfd):
+    assert_rejected_and_unchanged(rig, pose(x=x), ['outside the reach'], capfd)
+
+
+def test_world_frame_goal_out_of_reach_after_transform(rig, capfd):
+    """In reach read as base_link numbers, out of reach once world -> base_link is applied."""
+    reach = rig.node._reach
+    x_world = reach.centre - np.array([0.0, 0.0, reach.radius - 0.05])
+    assert reach.contains(x_world) and not reach.contains(x_world - [0.0, 0.0, 0.1])
+    assert_rejected_and_unchanged(rig, pose(x=tuple(x_world), frame='world'),
+                                  ['outside the reach'], capfd)
+
+
+@pytest.mark.parametrize('scale', [2.0, 0.5, 1e-3], ids=['x2', 'x0.5', 'x1e-3'])
+def test_non_unit_quaternion_is_normalised(rig, scale, capfd):
+    rig.send(pose(q=tuple(scale * c for c in GOOD_Q)), 'setpoint')
+    o = rig.setpoints[-1].pose.orientation
+    assert np.allclose([o.x, o.y, o.z, o.w], GOOD_Q, atol=1e-12)
+    assert rig.node.counts['normalised'] == 1 and rig.node.counts['rejected'] == 0
+    status = rig.statuses[-1]
+    assert status.status == GoalStatus.STATUS_ACTIVE and 'normalised' in status.reason
+    assert f'norm {scale:.6g}' in status.reason
+    assert 'normalised' in capfd.readouterr().err
+
+
+def test_unit_quaternion_is_not_reported(rig):
+    rig.send(pose(), 'setpoint')
+    assert rig.node.counts['normalised'] == 0 and rig.statuses[-1].reason == ''
+
+
+# ---- flood ---------------------------------------------------------------------------------
+def test_goal_flood_at_1khz_is_absorbed(context, capfd):
+    """1000 goals in about 1 s (every 10th NaN) into the running system: the latest good goal
+    wins, the controller never sees a bad one, torques stay finite and within limits, and the
+    log gets a few throttled lines instead of 100."""
+    from vsd_bringup.system import System
+    system = System(param_files=[PRODUCTION], context=context)
+    node = rclpy.create_node('flooder', context=context)
+    pub = node.create_publisher(PoseStamped, 'goal_pose', 10)
+    efforts, states = [], []
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    deep = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    node.create_subscription(EffortCommand, 'effort_command', lambda m: efforts.append(m.effort), deep)
+    node.create_subscription(JointState, 'joint_states', lambda m: states.append(m.position), deep)
+    system.add_node(node)
+    assert system.spin_until(lambda: pub.get_subscription_count() > 0 and len(states) > 10, 10.0)
+    n, sent_good = 1000, None
+    t0 = time.monotonic()
+    k = 0
+    while k < n and time.monotonic() < t0 + 20.0:
+        if time.monotonic() >= t0 + 1e-3 * k:
+            x = GOOD_X if k % 2 else OTHER_X
+            if k % 10 == 5:
+                x = (NAN, x[1], x[2])
+            else:
+                sent_good = x
+            pub.publish(pose(x=x))
+            k += 1
+        system.executor.spin_once(timeout_sec=0.0002)
+    flood_s = time.monotonic() - t0
+    goal, ctl = system.goal, system.controller
+    system.spin_until(lambda: goal._setpoint is not None and np.allclose(position(goal._setpoint), sent_good)
+                      and ctl._active is not None and np.allclose(ctl._active[0], sent_good), 10.0)
+    system.spin_until(lambda: False, 0.2)
+    err = capfd.readouterr().err
+    steps = system.sim.stats['steps']
+    limits = np.array(ctl.p['effort_limits'])
+    system.close()
+    assert k == n
+    received = goal.counts['accepted'] + goal.counts['rejected']
+    assert 0 < received <= n and goal.counts['rejected'] <= n // 10
+    assert goal.counts['conflicts'] == 0                    # one publisher: no conflict
+    assert np.allclose(position(goal._setpoint), sent_good)  # the latest good goal is active
+    assert np.allclose(ctl._active[0], sent_good)
+    assert ctl.counts['rejected_setpoints'] == 0            # nothing bad passed the goal node
+    assert steps > 100 and len(efforts) > 100
+    E = np.array([list(e) for e in efforts])
+    assert np.all(np.isfinite(E)) and np.all(np.abs(E) <= limits + 1e-9)
+    assert np.all(np.isfinite(np.array([list(q) for q in states])))
+    lines = err.count('goal_pose rejected')
+    assert 1 <= lines <= flood_s / goal.p['warn_period'] + 2, (lines, flood_s)
+
+
+# ---- conflicting publishers ------------------------------------------------------------------
+@pytest.fixture
+def two_senders(context, executor, spin, rig):
+    nodes = [rclpy.create_node(name, context=context) for name in ('operator_a', 'operator_b')]
+    pubs = [n.create_publisher(PoseStamped, 'goal_pose', 10) for n in nodes]
+    for n in nodes:
+        executor.add_node(n)
+    assert spin(executor, lambda: all(p.get_subscription_count() > 0 for p in pubs)
+                and len(rig.node.get_publishers_info_by_topic('/goal_pose')) == 3, 10.0)
+    return pubs
+
+
+def test_two_publishers_with_conflicting_goals_are_reported(rig, two_senders, executor, spin, capfd):
+    a, b = two_senders
+    for i in range(3):
+        rig.send(pose(x=GOOD_X), 'setpoint', a)
+        rig.send(pose(x=OTHER_X), 'setpoint', b)
+    assert rig.node.counts['conflicts'] == 5              # every switch after the first goal
+    assert np.allclose(position(rig.node._setpoint), OTHER_X)   # the latest wins
+    reason = rig.statuses[-1].reason
+    assert reason.startswith('conflicting goals: 3 publishers on /goal_pose'), reason
+    assert '/operator_a' in reason and '/operator_b' in reason
+    err = capfd.readouterr().err
+    assert err.count('conflicting goals') == 1, err        # throttled: one line per warn_period
+
+
+def test_two_publishers_agreeing_is_no_conflict(rig, two_senders, executor, spin):
+    a, b = two_senders
+    rig.send(pose(), 'setpoint', a)
+    rig.send(pose(), 'setpoint', b)
+    assert rig.node.counts['conflicts'] == 0 and rig.statuses[-1].reason == ''
+
+
+def test_one_publisher_changing_its_goal_is_no_conflict(rig, executor, spin):
+    rig.send(pose(x=GOOD_X), 'setpoint')
+    rig.send(pose(x=OTHER_X), 'setpoint')
+    assert rig.node.counts['conflicts'] == 0
+    assert np.allclose(position(rig.node._setpoint), OTHER_X)

@@ -1,0 +1,162 @@
+"""Fault suite, parameters: an invalid parameter file or value at start-up stops every node's
+executable with one clear line and exit status 2 (no traceback); an invalid value at runtime is
+rejected with its reason, logged, and the old value stays in force. Rows of tests/FAULTS.md."""
+import math
+import os
+import re
+
+import pytest
+from rclpy.exceptions import InvalidParameterTypeException, ParameterUninitializedException
+from rclpy.parameter import Parameter
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+PRODUCTION = os.path.join(REPO, 'config', 'vsd.yaml')
+
+
+@pytest.fixture(scope='module')
+def yaml_files(tmp_path_factory):
+    d = tmp_path_factory.mktemp('params')
+    files = {
+        'broken': 'sim:\n  ros__parameters: {mode: [lockstep\n',
+        'tabs': 'controller:\n\tros__parameters:\n\t\tkp: 1.0\n',
+        'not-a-mapping': '- just\n- a list\n',
+        'arm-broken': 'dh: [\n',
+        'arm-empty': '{}\n',
+    }
+    for name, text in files.items():
+        (d / f'{name}.yaml').write_text(text)
+    return d
+
+
+STARTUP = {
+    # id: (package, executable, arguments ({d} = the YAML folder), text the error must contain)
+    'sim-broken-yaml': ('vsd_sim', 'sim_node', ['--params-file', '{d}/broken.yaml'], "Couldn't parse params file"),
+    'sim-missing-file': ('vsd_sim', 'sim_node', ['--params-file', '{d}/nope.yaml'], 'Error opening YAML file'),
+    'sim-bad-choice': ('vsd_sim', 'sim_node', ['-p', 'mode:=turbo'], "mode: 'turbo' is not one of lockstep, realtime"),
+    'sim-bad-type': ('vsd_sim', 'sim_node', ['-p', 'mode:=5'], "expecting type 'STRING'"),
+    'sim-below-range': ('vsd_sim', 'sim_node', ['-p', 'command_timeout:=-1.0'], 'command_timeout out of range Min: 0.001'),
+    'sim-below-range-int': ('vsd_sim', 'sim_node', ['-p', 'command_timeout:=-1'], 'command_timeout: must be >= 0.001, got -1.0'),
+    'sim-wrong-length': ('vsd_sim', 'sim_node', ['-p', 'initial_state:=joints', '-p', 'initial_joint_positions:=[0.0, 0.1]'], 'initial_joint_positions: expected 7 values, got 2'),
+    'sim-unreachable-start': ('vsd_sim', 'sim_node', ['-p', 'initial_state:=pose', '-p', 'initial_position:=[2.0, 0.0, 0.0]'], 'IK did not converge'),
+    'sim-missing-arm': ('vsd_sim', 'sim_node', ['-p', 'arm_description:={d}/nope.yaml'], 'No such file or directory'),
+    'sim-broken-arm': ('vsd_sim', 'sim_node', ['-p', 'arm_description:={d}/arm-broken.yaml'], 'arm-broken.yaml'),
+    'controller-tabs-yaml': ('vsd_controller', 'controller_node', ['--params-file', '{d}/tabs.yaml'], "Couldn't parse params file"),
+    'controller-list-yaml': ('vsd_controller', 'controller_node', ['--params-file', '{d}/not-a-mapping.yaml'], "Couldn't parse params file"),
+    'controller-negative-gain': ('vsd_controller', 'controller_node', ['-p', 'kp:=-400.0'], 'kp: must be > 0.0, got -400.0'),
+    'controller-text-gain': ('vsd_controller', 'controller_node', ['-p', 'kp:=stiff'], "kp: expected a number, got 'stiff'"),
+    'controller-c0-length': ('vsd_controller', 'controller_node', ['-p', 'c0:=[0.5, 0.5]'], 'c0: expected 7 values, got 2'),
+    'controller-bad-choice': ('vsd_controller', 'controller_node', ['-p', 'orientation_error:=rodrigues'], "orientation_error: 'rodrigues' is not one of"),
+    'controller-zero-timeout': ('vsd_controller', 'controller_node', ['-p', 'state_timeout:=0.0'], 'state_timeout: must be > 0.0'),
+    'controller-empty-arm': ('vsd_controller', 'controller_node', ['-p', 'arm_description:={d}/arm-empty.yaml'], 'cannot start'),
+    'goal-transform-length': ('vsd_controller', 'goal_node', ['-p', 'world_to_base:=[0.0, 0.0, 0.0]'], 'world_to_base: expected 7 values, got 3'),
+    'goal-sequence-mismatch': ('vsd_controller', 'goal_node', ['-p', 'sequence_times:=[0.0, 1.0]', '-p', 'sequence_positions:=[0.3, -0.3, 0.3]', '-p', 'sequence_orientations_zxy_deg:=[90.0, 0.0, 0.0]'], 'a sequence of 2 times needs 6'),
+    'goal-sequence-order': ('vsd_controller', 'goal_node', ['-p', 'sequence_times:=[1.0, 0.5]', '-p', 'sequence_positions:=[0.3, -0.3, 0.3, 0.3, -0.3, 0.3]', '-p', 'sequence_orientations_zxy_deg:=[90.0, 0.0, 0.0, 90.0, 0.0, 0.0]'], 'sequence_times must increase'),
+    'goal-zero-tolerance': ('vsd_controller', 'goal_node', ['-p', 'position_tolerance:=0.0'], 'position_tolerance: must be > 0.0'),
+    'all_in_one-broken-yaml': ('vsd_bringup', 'all_in_one', ['--params-file', '{d}/broken.yaml'], "Couldn't parse params file"),
+    'all_in_one-bad-value': ('vsd_bringup', 'all_in_one', ['--params-file', PRODUCTION, '-p', 'co:=nan'], 'co: must be finite'),
+}
+
+
+@pytest.mark.parametrize('case', list(STARTUP))
+def test_invalid_startup_parameters_stop_the_executable(case, yaml_files, run_exe):
+    pkg, exe, args, text = STARTUP[case]
+    r = run_exe(pkg, exe, '--ros-args', *[a.format(d=yaml_files) for a in args])
+    out = r.stdout + r.stderr
+    assert r.returncode == 2, out
+    assert text in out, out
+    assert 'Traceback' not in out, out
+    assert ('cannot start' in out) or ('usage:' in r.stderr), out   # one line that says so
+
+
+# ---- runtime --------------------------------------------------------------------------------
+def _sim(context):
+    from vsd_sim.sim_node import SimNode
+    return SimNode(context=context)
+
+
+def _controller(context):
+    from vsd_controller.controller_node import ControllerNode
+    return ControllerNode(context=context)
+
+
+def _goal(context):
+    from vsd_controller.goal_node import GoalNode
+    return GoalNode(context=context)
+
+
+NODES = {'sim': _sim, 'controller': _controller, 'goal': _goal}
+RUNTIME = {
+    # id: (node, parameter, bad value, pattern (re) the reason must contain)
+    'sim-timeout-negative': ('sim', 'command_timeout', -1.0, r'command_timeout out of range Min: 0.001'),
+    'sim-policy-unknown': ('sim', 'timeout_policy', 'explode', "timeout_policy: 'explode' is not one of hold, zero"),
+    'sim-mode-read-only': ('sim', 'mode', 'realtime', 'read-only'),
+    'sim-warn-period-nan': ('sim', 'warn_period', math.nan, r'warn_period (out of range|: must be finite)'),
+    'sim-warn-period-text': ('sim', 'warn_period', 'often', "warn_period: expected a number, got 'often'"),
+    'controller-gain-negative': ('controller', 'cp', -40.0, 'cp: must be > 0.0'),
+    'controller-gain-inf': ('controller', 'ko', math.inf, 'ko: must be finite'),
+    'controller-limits-zero': ('controller', 'effort_limits', [0.0] * 7, r'effort_limits\[0\]: must be > 0.0'),
+    'controller-c0-length': ('controller', 'c0', [0.5] * 8, 'c0: expected 7 values, got 8'),
+    'controller-timeout-zero': ('controller', 'state_timeout', 0.0, 'state_timeout: must be > 0.0'),
+    'controller-posture-huge': ('controller', 'posture_gain', 1e9, 'posture_gain out of range Min: 0.0, Max: 10000.0'),
+    'controller-arm-read-only': ('controller', 'arm_description', '/tmp/other.yaml', 'read-only'),
+    'goal-tolerance-negative': ('goal', 'position_tolerance', -1e-3, 'position_tolerance: must be > 0.0'),
+    'goal-transform-length': ('goal', 'world_to_base', [0.0] * 6, 'world_to_base: expected 7 values, got 6'),
+    'goal-transform-nan': ('goal', 'world_to_base', [0.0] * 6 + [math.nan], r'world_to_base\[6\]: must be finite'),
+    'goal-sequence-mismatch': ('goal', 'sequence_times', [0.0, 1.0], 'a sequence of 2 times needs 6'),
+    'goal-conflict-window': ('goal', 'conflict_window', -1.0, 'conflict_window out of range'),
+    'goal-frame-type': ('goal', 'world_frame', 5, "Wrong parameter type, expected 'Type.STRING'"),
+}
+
+
+@pytest.mark.parametrize('case', list(RUNTIME))
+def test_invalid_runtime_value_is_rejected_and_the_old_one_kept(context, case, capfd):
+    node_name, name, bad, text = RUNTIME[case]
+    node = NODES[node_name](context)
+    try:
+        before, kept = _value(node, name), node.p[name]
+        try:
+            [result] = node.set_parameters([Parameter(name, value=bad)])
+            successful, reason = result.successful, result.reason
+        except InvalidParameterTypeException as e:   # rclpy's own type check raises instead
+            successful, reason = False, str(e)
+        assert not successful
+        assert re.search(text, reason), reason
+        assert _value(node, name) == before and node.p[name] == kept
+    finally:
+        node.destroy_node()
+    # rclpy refuses read-only, out-of-range and mistyped values before our callback runs and
+    # hands the reason to the caller only; our own checks also log it.
+    if not re.search('read-only|out of range|Wrong parameter type', reason):
+        assert 'parameter change rejected' in capfd.readouterr().err
+
+
+def _value(node, name):
+    try:
+        v = node.get_parameter(name).value
+    except ParameterUninitializedException:     # an empty typed double[] (no sequence)
+        return None
+    return list(v) if hasattr(v, '__len__') and not isinstance(v, str) else v
+
+
+def test_controller_rejects_the_whole_atomic_change_if_one_value_is_bad(context):
+    node = _controller(context)
+    try:
+        result = node.set_parameters_atomically([Parameter('kp', value=800.0), Parameter('cp', value=-1.0)])
+        assert not result.successful and 'cp' in result.reason
+        assert node.p['kp'] == 400.0 and node.law.gains.kp == 400.0
+        assert node.get_parameter('kp').value == 400.0
+    finally:
+        node.destroy_node()
+
+
+@pytest.mark.parametrize('node_name, name, good', [
+    ('sim', 'timeout_policy', 'zero'), ('controller', 'ko', 80.0), ('goal', 'settle_time', 1.0)])
+def test_valid_runtime_value_takes_effect(context, node_name, name, good):
+    """The control case of the table above: the same path accepts a good value."""
+    node = NODES[node_name](context)
+    try:
+        [result] = node.set_parameters([Parameter(name, value=good)])
+        assert result.successful, result.reason
+        assert node.p[name] == good and node.get_parameter(name).value == good
+    finally:
+        node.destroy_node()
