@@ -91,3 +91,12 @@ def test_controller_state_encoder_matches_the_message_object(context, orientatio
         assert got.orientation_error == orientation_error
     finally:
         node.destroy_node()
+
+
+def test_decoder_falls_back_on_bytes_it_does_not_understand():
+    from vsd_core import wire
+    seen = []
+    decode = wire.JointStateDecoder(fallback=lambda data: seen.append(data) or 'fallback')
+    assert decode(b'\x00\x00\x00\x00garbage') == 'fallback' and seen == [b'\x00\x00\x00\x00garbage']
+    with pytest.raises(wire.WireError):
+        wire.EffortCommandDecoder()(b'\x00')

@@ -97,14 +97,17 @@ class ControllerNode(Node):
         self.counts = dict(answered=0, rejected_states=0, rejected_setpoints=0)
 
         # The 1 kHz topics go as CDR bytes, not rclpy objects (vsd_core.wire: ~3x cheaper).
-        self._state_decoder = wire.JointStateDecoder()
+        self._decode_state = wire.JointStateDecoder(
+            fallback=lambda data: deserialize_message(data, JointState))
         self._cmd_encoder = wire.EffortCommandEncoder(JOINT_NAMES)
         self._state_msg = ControllerState()
         self._state_msg.header.frame_id = BASE_FRAME
         self._state_encoder = self._checked_state_encoder()
         self._cmd_pub = self.create_publisher(EffortCommand, 'effort_command', DATA_QOS)
         self._state_pub = self.create_publisher(ControllerState, '~/state', DATA_QOS)
-        self.create_subscription(JointState, 'joint_states', self._on_joint_state_bytes, DATA_QOS, raw=True)
+        self.create_subscription(JointState, 'joint_states',
+                                 lambda data: self._on_joint_state(self._decode_state(data)),
+                                 DATA_QOS, raw=True)   # CDR bytes, see vsd_core.wire
         self.create_subscription(PoseStamped, 'setpoint', self._on_setpoint, SETPOINT_QOS)
         wall = Clock(clock_type=ClockType.STEADY_TIME)   # staleness is judged in wall time
         self.create_timer(min(0.1, self.p['state_timeout'] / 2), self._watchdog, clock=wall)
@@ -228,14 +231,6 @@ class ControllerNode(Node):
         stamp = msg.header.stamp
         self._cmd_pub.publish(self._cmd_encoder.encode(stamp.sec, stamp.nanosec, out.tau.tolist()))
         self._publish_state(stamp, x_d, xi_d, out)
-
-    def _on_joint_state_bytes(self, data):
-        """joint_states as CDR bytes: the fast decoder, else rclpy's (any valid message)."""
-        try:
-            msg = self._state_decoder.decode(data)
-        except wire.WireError:
-            msg = deserialize_message(data, JointState)
-        self._on_joint_state(msg)
 
     def _publish_state(self, stamp, x_d, xi_d, out):
         if self._state_encoder is None:

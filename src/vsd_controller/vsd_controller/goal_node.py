@@ -91,8 +91,11 @@ class GoalNode(Node):
         self._pub = self.create_publisher(PoseStamped, 'setpoint', SETPOINT_QOS)
         self._status_pub = self.create_publisher(GoalStatus, '~/status', 10)
         self._goal_sub = self.create_subscription(PoseStamped, 'goal_pose', self._on_goal, 10)
-        self._state_decoder = wire.JointStateDecoder()   # 1 kHz: CDR bytes, not rclpy objects
-        self.create_subscription(JointState, 'joint_states', self._on_state_bytes, STATE_QOS, raw=True)
+        self._decode_state = wire.JointStateDecoder(
+            fallback=lambda data: deserialize_message(data, JointState))   # 1 kHz: CDR bytes, not rclpy objects
+        self.create_subscription(JointState, 'joint_states',
+                                 lambda data: self._on_state(self._decode_state(data)),
+                                 STATE_QOS, raw=True)   # CDR bytes, see vsd_core.wire
         self._play_sequence(0.0)
         self._publish_status()
 
@@ -236,13 +239,6 @@ class GoalNode(Node):
             self.submit(msg, activation_time=times[i], source=f'sequence[{i}] (t = {times[i]} s)')
 
     # ---- status ------------------------------------------------------------------------
-    def _on_state_bytes(self, data):
-        try:
-            msg = self._state_decoder.decode(data)
-        except wire.WireError:
-            msg = deserialize_message(data, JointState)
-        self._on_state(msg)
-
     def _on_state(self, msg):
         t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
         self._sim_time = t

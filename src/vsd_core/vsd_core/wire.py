@@ -163,9 +163,20 @@ class _Reader:
     """Sequential reads of one message; remembers the last string list it decoded, so the
     joint names of a 1 kHz stream are compared as bytes instead of decoded every time."""
 
-    def __init__(self):
+    def __init__(self, fallback=None):
         self._names_bytes = None
         self._names = None
+        self._fallback = fallback
+
+    def __call__(self, data):
+        """``decode(data)``; on :class:`WireError` the ``fallback(data)`` given at construction
+        (the nodes pass rclpy's ``deserialize_message``, so a valid message is never refused)."""
+        try:
+            return self.decode(data)
+        except WireError:
+            if self._fallback is None:
+                raise
+            return self._fallback(data)
 
     def header(self, data):
         if len(data) < _ORIGIN + _HEADER.size or data[:2] != ENCAPSULATION[:2]:

@@ -94,13 +94,16 @@ class SimNode(Node):
 
         self._state = JointState(name=list(JOINT_NAMES))   # header.stamp = that of the last state sent
         self._state_encoder = wire.JointStateEncoder(JOINT_NAMES)   # joint_states go as CDR bytes
-        self._command_decoder = wire.EffortCommandDecoder()
+        self._decode_command = wire.EffortCommandDecoder(
+            fallback=lambda data: deserialize_message(data, EffortCommand))
         self._clock_msg = ClockMsg()
         self._next_clock_ns = 0
         self._clock_pub = self.create_publisher(ClockMsg, '/clock', 10)
         self._state_pub = self.create_publisher(JointState, 'joint_states', DATA_QOS)
         self._status_pub = self.create_publisher(SimStatus, '~/status', 10)
-        self.create_subscription(EffortCommand, 'effort_command', self._on_command_bytes, DATA_QOS, raw=True)
+        self.create_subscription(EffortCommand, 'effort_command',
+                                 lambda data: self._on_command(self._decode_command(data)),
+                                 DATA_QOS, raw=True)   # CDR bytes, see vsd_core.wire
         self.create_service(SetBool, '~/pause', self._on_pause)
         self.create_service(StepSim, '~/step', self._on_step)
         self.create_service(ResetSim, '~/reset', self._on_reset)
@@ -155,14 +158,6 @@ class SimNode(Node):
         self.stats['steps'] += 1
 
     # ---- commands ------------------------------------------------------------------------
-    def _on_command_bytes(self, data):
-        """effort_command as CDR bytes: the fast decoder, else rclpy's (any valid message)."""
-        try:
-            msg = self._command_decoder.decode(data)
-        except wire.WireError:
-            msg = deserialize_message(data, EffortCommand)
-        self._on_command(msg)
-
     def _on_command(self, msg):
         try:
             tau, clamped = check_command(msg.name, msg.effort, JOINT_NAMES, self._limits)
