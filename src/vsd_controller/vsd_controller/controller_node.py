@@ -31,6 +31,7 @@ from vsd_msgs.msg import ControllerState, EffortCommand
 from vsd_controller.spin import run_node
 from vsd_core import params, quaternion, wire
 from vsd_core.arm import BASE_FRAME, JOINT_NAMES, load_description
+from vsd_core.throttle import LogThrottle
 from vsd_core.kinematics import ArmModel
 from vsd_controller.law import VsdLaw, config_from_parameters
 from vsd_controller.state_wire import ControllerStateEncoder
@@ -93,7 +94,7 @@ class ControllerNode(Node):
         self._pending = []            # [(stamp_ns, x_d, xi_d)] of future set-points, sorted
         self._last_state_wall = None
         self._stale = False
-        self._last_warn = {}
+        self._throttle = LogThrottle(self.get_logger())   # one line per kind per warn_period
         self.counts = dict(answered=0, rejected_states=0, rejected_setpoints=0)
 
         # The 1 kHz topics go as CDR bytes, not rclpy objects (vsd_core.wire: ~3x cheaper).
@@ -305,10 +306,7 @@ class ControllerNode(Node):
                 f"{self.p['state_timeout']} s); not commanding until fresh states arrive")
 
     def _warn(self, kind, text):
-        now = time.monotonic()
-        if now - self._last_warn.get(kind, -1e9) >= self.p['warn_period']:
-            self._last_warn[kind] = now
-            self.get_logger().warning(text)
+        self._throttle('warning', kind, text, self.p['warn_period'])
 
 
 def _as_array(v):

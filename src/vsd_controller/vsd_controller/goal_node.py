@@ -30,6 +30,7 @@ from vsd_controller.spin import run_node
 from vsd_core import euler, params, quaternion, wire
 from vsd_core.arm import BASE_FRAME, JOINT_NAMES, load_description, reach
 from vsd_core.kinematics import ArmModel
+from vsd_core.throttle import LogThrottle
 
 SETPOINT_QOS = QoSProfile(depth=2, reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -86,8 +87,7 @@ class GoalNode(Node):
         self._next_in_sequence = 0
         self.counts = dict(accepted=0, rejected=0, normalised=0, conflicts=0)
         self._last_goal = None         # (x_d, xi_d, wall time) of the last accepted goal_pose
-        self._last_warn = {}           # kind -> wall time of its last log line
-        self._suppressed = {}          # kind -> log lines held back since then
+        self._throttle = LogThrottle(self.get_logger())
         self._pub = self.create_publisher(PoseStamped, 'setpoint', SETPOINT_QOS)
         self._status_pub = self.create_publisher(GoalStatus, '~/status', 10)
         self._goal_sub = self.create_subscription(PoseStamped, 'goal_pose', self._on_goal, 10)
@@ -203,15 +203,7 @@ class GoalNode(Node):
 
     def _log(self, level, kind, text):
         """Log `text`, at most once per `warn_period` per `kind` (a goal flood must not flood the log)."""
-        now = time.monotonic()
-        if now - self._last_warn.get(kind, -math.inf) < self.p['warn_period']:
-            self._suppressed[kind] = self._suppressed.get(kind, 0) + 1
-            return
-        held = self._suppressed.pop(kind, 0)
-        self._last_warn[kind] = now
-        if held:
-            text += f' ({held} more like this in the last {self.p["warn_period"]:g} s not logged)'
-        getattr(self.get_logger(), level)(text)
+        self._throttle(level, kind, text, self.p['warn_period'])
 
     # ---- sequence ----------------------------------------------------------------------
     @staticmethod

@@ -42,6 +42,7 @@ from vsd_msgs.srv import ResetSim, StepSim
 
 from vsd_core import euler, params, wire
 from vsd_core.arm import JOINT_NAMES, load_description
+from vsd_core.throttle import LogThrottle
 from vsd_core.kinematics import ArmModel, IKError
 from vsd_core.physics import Physics
 from vsd_sim.commands import CommandError, check_command
@@ -88,7 +89,7 @@ class SimNode(Node):
         self._answered = False           # lockstep: the awaited state was answered while paused
         self._lock = threading.Lock()                 # physics is shared with the realtime thread
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)   # the sim never runs on sim time
-        self._last_warn = {}
+        self._throttle = LogThrottle(self.get_logger())   # one line per kind per warn_period
         self.stats = dict(steps=0, command_timeouts=0, rejected_commands=0, clamped_commands=0,
                           missed_cycles=0, stale_commands=0)
 
@@ -338,10 +339,7 @@ class SimNode(Node):
         return SetParametersResult(successful=True)
 
     def _warn(self, kind, text):
-        now = time.monotonic()
-        if now - self._last_warn.get(kind, -1e9) >= self.p['warn_period']:
-            self._last_warn[kind] = now
-            self.get_logger().warning(text)
+        self._throttle('warning', kind, text, self.p['warn_period'])
 
     def destroy_node(self):
         self._running = False
