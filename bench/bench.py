@@ -278,6 +278,7 @@ def timing_loop(seconds, priority=50, dt=1e-3):
     """The sim's 1 kHz timing loop (sleep, then spin to the deadline) with nothing to do:
     what this machine's scheduler allows, the physical limit of the real-time figures.
     Returns (lateness per cycle in s, missed cycles); SCHED_FIFO `priority` like the sim's."""
+    from vsd_core.timing import sleep_until
     import threading
     late, missed = [], [0]
 
@@ -288,11 +289,7 @@ def timing_loop(seconds, priority=50, dt=1e-3):
             pass          # as the sim: normal scheduling
         next_t = time.perf_counter() + dt
         for _ in range(round(seconds / dt)):
-            remaining = next_t - time.perf_counter()
-            if remaining > 3e-4:
-                time.sleep(remaining - 3e-4)
-            while time.perf_counter() < next_t:
-                pass
+            sleep_until(next_t)    # sleep most of the period, spin the last 0.3 ms
             lateness = time.perf_counter() - next_t
             if lateness > dt:
                 missed[0] += 1

@@ -45,6 +45,7 @@ from vsd_core.arm import JOINT_NAMES, load_description
 from vsd_core.throttle import LogThrottle
 from vsd_core.kinematics import ArmModel, IKError
 from vsd_core.physics import Physics
+from vsd_core.timing import sleep_until
 from vsd_sim.commands import CommandError, check_command
 
 # Reliable so a recorder gets every sample; depth so a briefly slow subscriber catches up.
@@ -230,12 +231,7 @@ class SimNode(Node):
         dt = self.physics.timestep
         next_t = time.perf_counter() + dt
         while self._running and rclpy.ok(context=self.context):
-            # Sleep most of the period, then spin the last 0.3 ms for a precise start.
-            remaining = next_t - time.perf_counter()
-            if remaining > 3e-4:
-                time.sleep(remaining - 3e-4)
-            while time.perf_counter() < next_t:
-                pass
+            sleep_until(next_t)    # sleep most of the period, spin the last 0.3 ms
             late = time.perf_counter() - next_t
             if late > dt:
                 self.stats['missed_cycles'] += 1
