@@ -12,12 +12,12 @@ PLAN = {r['name']: r for r in demo.load_plan()}
 FAST_SEQUENCE = {'sequence_times': [0.0, 3.0, 6.0, 9.0]}
 
 
-def _run(name, tmp_path, duration, goal=None):
+def _run(name, tmp_path, duration, goal=None, published=None):
     run = dict(PLAN[name])
     run['overrides'] = {k: dict(v) for k, v in run['overrides'].items()}
     if goal:
         run['overrides'].setdefault('goal', {}).update(goal)
-    bag, _ = demo.record_run(run, tmp_path, duration=duration, progress=False)
+    bag, _ = demo.record_run(run, tmp_path, duration=duration, progress=False, published=published)
     return analyze.Run(bag, label=name).analyse()
 
 
@@ -29,14 +29,18 @@ def fig4_5(tmp_path_factory):
 
 
 def test_fig2_converges_and_the_bag_holds_every_step(tmp_path):
-    run = _run('fig2-quaternion', tmp_path, 3.0)
+    """10 s of lockstep through the real nodes: the bag holds every message they published."""
+    published = {}
+    run = _run('fig2-quaternion', tmp_path, 10.0, published=published)
+    for topic, count in published.items():
+        assert run.topic_counts[topic] == count, (topic, run.topic_counts[topic], count)
+    assert published['/joint_states'] >= 10_000
     [seg] = run.segments
     assert seg['final_error']['position_m'] < 1e-3
     assert seg['final_error']['orientation_deg'] < 0.1
     assert seg['energy']['never_rises'] and seg['energy']['E_start_J'] > 1.0
     assert seg['energy']['balance_ratio'] == pytest.approx(1.0, rel=1e-3)
     counts = run.topic_counts
-    assert counts['/joint_states'] >= 3000
     assert counts['/controller/state'] == counts['/effort_command']
     assert run.joint_states['gaps'] == 0
     assert run.joint_states['answered_by_controller'] == counts['/controller/state']

@@ -76,8 +76,13 @@ class Progress:
             self.stream.write('\n')
 
 
-def record_run(run, bag_dir, config_dir=None, duration=None, context=None, progress=True):
-    """Run one scenario through the nodes with the recorder; return (bag path, wall s)."""
+def record_run(run, bag_dir, config_dir=None, duration=None, context=None, progress=True,
+               published=None):
+    """Run one scenario through the nodes with the recorder; return (bag path, wall s).
+
+    `published`, if a dict, receives what the nodes published of the 1 kHz topics (topic ->
+    count), for checking the bag against.
+    """
     config_dir = Path(config_dir or default_config_dir())
     duration = float(duration if duration is not None else run['duration'])
     bag = Path(bag_dir) / run['name']
@@ -101,6 +106,7 @@ def record_run(run, bag_dir, config_dir=None, duration=None, context=None, progr
             missing = [t for t in RECORDED if t not in recorder.bag.topics]
             raise RuntimeError(f'recorder did not subscribe to {missing} within 30 s')
         system.spin_until(lambda: False, 0.2)     # let the subscriptions match
+        before = system.sim.stats['published_states']   # the paused re-publications precede the bag
         system.sim.set_paused(False)
         started = time.monotonic()
         report = Progress(run['name'], duration) if progress else None
@@ -108,10 +114,16 @@ def record_run(run, bag_dir, config_dir=None, duration=None, context=None, progr
         wall = time.monotonic() - started
         if report:
             report.done()
-        # Deliver what is still in flight, then close the bag before the nodes go.
-        steps = system.sim.stats['steps']
-        system.spin_until(lambda: recorder.counts.get('/controller/state', 0) >= steps, 10.0)
+        # Stop stepping, deliver what is still in flight, then close the bag before the nodes go.
+        system.sim.set_paused(True)
+        sim, ctl = system.sim.stats, system.controller.counts
+        system.spin_until(lambda: recorder.counts.get('/joint_states', 0) >= sim['published_states'] - before
+                          and recorder.counts.get('/controller/state', 0) >= ctl['answered'], 10.0)
         recorder.close()
+        if published is not None:
+            answered = system.controller.counts['answered']
+            published.update({'/joint_states': system.sim.stats['published_states'] - before,
+                              '/effort_command': answered, '/controller/state': answered})
         system.close()
     finally:
         if recorder is not None:

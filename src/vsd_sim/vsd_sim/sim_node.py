@@ -92,7 +92,7 @@ class SimNode(Node):
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)   # the sim never runs on sim time
         self._throttle = LogThrottle(self.get_logger())   # one line per kind per warn_period
         self.stats = dict(steps=0, command_timeouts=0, rejected_commands=0, clamped_commands=0,
-                          missed_cycles=0, stale_commands=0)
+                          missed_cycles=0, stale_commands=0, published_states=0)
 
         self._state = JointState(name=list(JOINT_NAMES))   # header.stamp = that of the last state sent
         self._state_encoder = wire.JointStateEncoder(JOINT_NAMES)   # joint_states go as CDR bytes
@@ -154,6 +154,7 @@ class SimNode(Node):
             self._clock_pub.publish(self._clock_msg)
             self._next_clock_ns = ns + round(self.p['clock_period'] * 1e9)
         self._state_pub.publish(data)
+        self.stats['published_states'] += 1
 
     def _step(self, tau):
         self.physics.step(tau)
