@@ -120,6 +120,7 @@ class SimNode(Node):
                               self._lockstep_watchdog, clock=self._wall)
         else:
             self._running = True
+            self._switch_interval = sys.getswitchinterval()   # restored by destroy_node
             sys.setswitchinterval(self.p['switch_interval'])
             self._thread = threading.Thread(target=self._realtime_loop, daemon=True)
         self._publish_state()
@@ -342,6 +343,8 @@ class SimNode(Node):
         self._running = False
         if self._thread is not None:
             self._thread.join(timeout=1.0)
+            # The switch interval is the process's: leave it as found (in-process users, tests).
+            sys.setswitchinterval(self._switch_interval)
         return super().destroy_node()
 
 
