@@ -19,4 +19,4 @@ test: setup
 
 ## make bench: the benchmarks (bench/README.md); make bench QUICK=1: a short smoke (< 2 min)
 bench: setup
-	@scripts/with-env.sh python bench/bench.py $(if $(QUICK),--quick)
+	@scripts/with-env.sh python bench/bench.py $(if $(QUICK),--quick --out bench/quick.json)

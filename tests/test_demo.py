@@ -1,6 +1,7 @@
 """The main job, shortened: the paper's scenarios through the nodes and the recorder, and the
 paper's claims asserted on the bags (not only that files appeared)."""
 import math
+import time
 
 import pytest
 
@@ -81,3 +82,28 @@ def test_claims_evaluate_from_the_bags(fig4_5):
     energy = [c for c in claims if 'energy' in c['claim']][0]
     assert any('printed' in n for n in energy['numbers'])
     assert not math.isnan(fig4_5['quaternion'].energy.max())
+
+
+def test_ctrl_c_stops_the_demo_and_leaves_a_complete_bag(processes, tmp_path):
+    """Ctrl-C in the middle of a run: exit 130, and the run's bag closes readable with every
+    joint state from the start to the interrupt (no torn chunk, no gap)."""
+    import signal
+
+    import numpy as np
+    from vsd_bag.reader import BagReader
+    p = processes('vsd_bringup', 'demo', '--only', 'fig2-quaternion', '--duration', '300',
+                  '--no-figures', '-o', str(tmp_path))
+    assert p.wait_for('x real time', 60.0), p.output       # the run is stepping
+    time.sleep(1.0)
+    assert p.kill(signal.SIGINT) == 130, p.output
+    assert 'interrupted' in p.output and 'Traceback' not in p.output, p.output
+    bag = tmp_path / 'fig2-quaternion'
+    assert (bag / 'metadata.yaml').is_file()
+    with BagReader(bag) as r:
+        _, cols = r.columns('/joint_states', ['header.stamp.sec', 'header.stamp.nanosec'])
+        assert sum(t.count for t in r.topics.values()) == r.message_count
+        for topic in ('/controller/state', '/effort_command'):
+            assert len(r.columns(topic, ['header.stamp.sec'])[0]) == r.topics[topic].count > 100
+    stamps = cols['header.stamp.sec'].astype(np.int64) * 1_000_000_000 + cols['header.stamp.nanosec']
+    assert len(stamps) > 1000
+    assert (np.diff(stamps) == 1_000_000).all()             # every 1 ms step, none missing

@@ -1,7 +1,7 @@
-"""Fault suite, bags: a recorder killed with SIGKILL leaves a bag readable to its last chunk; a
-full disk stops the recorder with a clear error and what was written stays readable; a
-truncated, corrupt or foreign file given to `analyze` or `play` is one clear error line and
-exit status 1. Rows of tests/FAULTS.md."""
+"""Fault suite, bags: a recorder killed with SIGKILL leaves a bag readable to its last chunk,
+one stopped with Ctrl-C a complete bag; a full disk stops the recorder with a clear error and
+what was written stays readable; a truncated, corrupt or foreign file given to `analyze` or
+`play` is one clear error line and exit status 1. Rows of tests/FAULTS.md."""
 import errno
 import os
 import shutil
@@ -82,6 +82,32 @@ def test_sigkilled_recorder_leaves_a_bag_readable_to_its_last_chunk(processes, r
     r = run_exe('vsd_bag', 'analyze', str(bag), '--no-figures', '-o', str(tmp_path / 'report'), timeout=120)
     assert r.returncode == 0, r.stdout + r.stderr
     assert system.popen.poll() is None                      # the system never noticed
+
+
+def test_ctrl_c_to_the_recorder_closes_a_complete_bag(processes, tmp_path):
+    """SIGINT (what `make bench` and a user's Ctrl-C send) while 1 kHz topics flow: the
+    interrupt waits for the write in progress, so the bag closes whole (CI once caught a
+    torn chunk here, before record deferred the interrupt)."""
+    import numpy as np
+    from vsd_bag.reader import BagReader
+    system = processes('vsd_bringup', 'all_in_one', *SYSTEM_ARGS)
+    bag = tmp_path / 'stopped'
+    rec = processes('vsd_bag', 'record', '-o', str(bag), '--chunk-interval', '0.2', '--no-parameters', *TOPICS)
+    assert rec.wait_for('recording /controller/state', 30.0), rec.output
+    assert wait_for_bytes(bag, 150_000, rec), rec.output      # several chunks on disk
+    assert rec.kill(signal.SIGINT) == 0, rec.output
+    assert 'Traceback' not in rec.output and 'closed' in rec.output, rec.output
+    _, streamed, reason = stream_messages(mcap_file(bag), '/joint_states')
+    assert reason == '' and len(streamed) > 100, reason
+    with BagReader(bag) as reader:
+        for topic in TOPICS:     # every topic through the message indices (the fast path)
+            times, _ = reader.columns(topic, ['header.stamp.sec'] if topic != '/clock' else ['clock.sec'])
+            assert len(times) == reader.topics[topic].count, topic
+        _, cols = reader.columns('/joint_states', ['header.stamp.sec', 'header.stamp.nanosec'])
+    stamps = cols['header.stamp.sec'].astype(np.int64) * 1_000_000_000 + cols['header.stamp.nanosec']
+    assert list(stamps) == streamed                         # the summary matches the records
+    assert_increasing_stamps(streamed)
+    assert system.popen.poll() is None
 
 
 @pytest.fixture

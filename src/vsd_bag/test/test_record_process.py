@@ -1,9 +1,11 @@
-"""The record executable as a process: SIGTERM closes the bag, SIGKILL loses at most ~1 s."""
+"""The record executable as a process: SIGTERM, and Ctrl-C while messages flow, close the bag;
+SIGKILL loses at most ~1 s."""
 import signal
 import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 
 PUBLISH_S = 2.5  # s of wall time at 1 kHz
@@ -72,6 +74,23 @@ def test_sigterm_closes_the_bag_cleanly(context, executor, tmp_path):
         got = [bytes(d) for _, _, d in r.messages(['/joint_states'])]
         assert r.topics['/clock'].count == len(sent)
     assert got == [bytes(d) for _, d in sent]
+
+
+def test_ctrl_c_while_messages_flow_closes_the_bag_cleanly(context, executor, tmp_path):
+    """SIGINT lands among the writes (no pause before it): the bag still closes complete."""
+    from vsd_bag.reader import BagReader
+    bag, sent, kill_time, code = _run(context, executor, tmp_path, signal.SIGINT)
+    log = (tmp_path / 'record.log').read_text()
+    assert code == 0 and 'Traceback' not in log, log
+    assert (bag / 'metadata.yaml').is_file()
+    with BagReader(bag) as r:
+        times, cols = r.columns('/joint_states', ['position'])   # the index-driven fast path
+        got = [bytes(d) for _, _, d in r.messages(['/joint_states'])]
+        assert r.topics['/joint_states'].count == len(got) == len(times)
+    assert got == [bytes(d) for _, d in sent[:len(got)]]
+    assert np.array_equal(cols['position'][:, 0], 1e-3 * np.arange(1, len(got) + 1))
+    old = sum(1 for t, _ in sent if t < kill_time - 1.0)
+    assert len(got) >= old > 1000, (len(got), old, len(sent))
 
 
 def test_sigkill_leaves_a_bag_readable_to_its_last_chunk(context, executor, tmp_path):

@@ -127,7 +127,10 @@ class BagReader:
 
     def close(self):
         if getattr(self, '_map', None) is not None:
-            self._map.close()
+            try:
+                self._map.close()
+            except BufferError:
+                pass  # arrays still view the map (e.g. an error's traceback): it closes with them
             self._map = None
         self._file.close()
 
@@ -336,7 +339,8 @@ class BagReader:
         if m[offset] != 0x07:
             self._fail(f'no message index record at byte {offset}')
         n = struct.unpack_from('<I', m, offset + 1 + 8 + 2)[0] // _INDEX_ENTRY.itemsize
-        return np.frombuffer(m, _INDEX_ENTRY, count=n, offset=offset + 1 + 8 + 2 + 4)
+        # A copy: a view would keep the map open after close().
+        return np.frombuffer(m, _INDEX_ENTRY, count=n, offset=offset + 1 + 8 + 2 + 4).copy()
 
     def _columns_generic(self, topic, t, paths):
         times, values = [], {}

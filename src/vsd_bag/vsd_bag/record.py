@@ -38,7 +38,8 @@ from rclpy.node import Node
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
 
 from vsd_bag.schemas import CLOCK, Definitions, UnknownTypeError
-from vsd_bag.writer import BagWriteError, BagWriter, qos_profile, recover
+from vsd_bag.writer import (BagWriteError, BagWriter, interrupts_between_writes,
+                            qos_profile, recover)
 
 NODE_NAME = 'recorder'
 QUEUE_DEPTH = 1000        # reader history: a lagging recorder loses nothing below this
@@ -372,7 +373,14 @@ def main(args=None):
     for path in opts.config:
         if not Path(path).is_file():
             _parser().error(f'--config: no such file: {path}')
-    rclpy.init(args=args)
+    # Ctrl-C / SIGTERM stop the recording between two writes, never inside one (a torn
+    # chunk would make the whole bag unreadable); rclpy's handlers chain to this one.
+    with interrupts_between_writes():
+        rclpy.init(args=args)
+        return _record(opts)
+
+
+def _record(opts):
     recorder = None
     code = 0
     try:

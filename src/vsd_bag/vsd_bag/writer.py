@@ -11,11 +11,16 @@ The format itself is written by the ``mcap`` library; this module adds crash saf
 - a chunk is closed when it holds ``chunk_interval`` s of log time, is ``chunk_interval`` s
   (wall) old, or reaches ``chunk_size`` bytes;
 - a write error (full disk) raises :class:`BagWriteError` naming the file; what was written
-  before stays readable and :func:`recover` rebuilds the summary and ``metadata.yaml``.
+  before stays readable and :func:`recover` rebuilds the summary and ``metadata.yaml``;
+- under :func:`interrupts_between_writes` (the ``record`` and ``demo`` entry points), Ctrl-C
+  or SIGTERM raises KeyboardInterrupt only between two writes, never inside one.
 """
 
+import contextlib
 import errno
 import os
+import signal
+import threading
 import time
 from pathlib import Path
 
@@ -30,6 +35,59 @@ from vsd_bag.schemas import Definitions
 METADATA_VERSION = 9  # rosbag2 metadata.yaml version of Jazzy
 ROS_DISTRO = 'jazzy'
 INFINITE_NS = 9223372036854775807  # RMW_DURATION_INFINITE
+
+
+class _WriteSection(threading.local):
+    """Marks the main thread's bag writes, so that an interrupt can wait for them to end.
+
+    The mcap Writer adds a message's index entry before the message itself, and updates
+    its statistics before the chunk: a KeyboardInterrupt between the two (Python raises it
+    at any bytecode of the main thread) leaves a chunk whose index points past its end, a
+    bag that no reader accepts after ``close()``. Per thread, because Python runs signal
+    handlers in the main thread only: a write in another thread is never interrupted.
+    """
+
+    depth = 0
+    pending = None     # the signal that arrived during a write, raised at its end
+
+    def __enter__(self):
+        self.depth += 1
+
+    def __exit__(self, *exc):
+        self.depth -= 1
+        if self.pending is not None and not self.depth:
+            self.pending = None
+            raise KeyboardInterrupt   # the write it waited for is complete
+
+
+_WRITES = _WriteSection()
+
+
+def _interrupt(signum, frame):
+    if _WRITES.depth:
+        _WRITES.pending = signum
+    else:
+        raise KeyboardInterrupt
+
+
+@contextlib.contextmanager
+def interrupts_between_writes(signals=(signal.SIGINT, signal.SIGTERM)):
+    """Within: ``signals`` raise KeyboardInterrupt in the main thread, but never in the
+    middle of a :class:`BagWriter` call (then at its end). Restores the previous handlers.
+
+    Enter it before ``rclpy.init()``: rclpy's own handler (which shuts the default context
+    down) keeps calling this one after it.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield   # handlers can only be set from the main thread, and only it is interrupted
+        return
+    previous = {s: signal.signal(s, _interrupt) for s in signals}
+    try:
+        yield
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+        _WRITES.pending = None
 
 
 class BagWriteError(OSError):
@@ -155,7 +213,8 @@ class BagWriter:
         if self.failed is not None:
             raise self.failed
         try:
-            return fn(*args, **kwargs)
+            with _WRITES:
+                return fn(*args, **kwargs)
         except BagWriteError as exc:
             self.failed = exc
             raise
@@ -186,6 +245,10 @@ class BagWriter:
 
     def write(self, channel_id, log_time, data, publish_time=None, sequence=0):
         """Append one serialized message; times in ns (log time = sim time, see README)."""
+        with _WRITES:   # the counts below and the mcap statistics stay equal
+            self._write(channel_id, log_time, data, publish_time, sequence)
+
+    def _write(self, channel_id, log_time, data, publish_time, sequence):
         if self._chunk_first_ns is None:
             self._chunk_first_ns = log_time
             self._chunk_opened_wall = time.monotonic()
@@ -236,6 +299,10 @@ class BagWriter:
 
     def close(self):
         """Write the summary, the ``rosbag2`` metadata record and ``metadata.yaml``."""
+        with _WRITES:   # an interrupt now would leave a summary without metadata.yaml
+            self._close()
+
+    def _close(self):
         if self.closed:
             return
         self.closed = True

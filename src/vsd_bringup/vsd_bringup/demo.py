@@ -28,6 +28,7 @@ from rclpy.parameter import Parameter
 from vsd_bag import analyze
 from vsd_bag.reader import BagReader
 from vsd_bag.record import Recorder, default_bag_dir
+from vsd_bag.writer import interrupts_between_writes
 from vsd_bringup.system import System
 from vsd_core.arm import default_config_dir
 
@@ -349,12 +350,19 @@ def main(argv=None):
     results = {}
     t_start = time.monotonic()
     print(f'demo: {len(plan)} runs into {out}', file=sys.stderr)
-    for r in plan:
-        bag, wall = record_run(r, out, config_dir, args.duration)
-        run = analyze.Run(bag, label=r['name']).analyse()
-        analyze.write_report([run], bag / 'report', make_figures=not args.no_figures)
-        results[r['name']] = {'run': run, 'wall': wall, 'what': r['what'],
-                              'duration': float(args.duration or r['duration'])}
+    try:
+        # Ctrl-C stops the demo between two bag writes: the run's bag is closed complete.
+        with interrupts_between_writes():
+            for r in plan:
+                bag, wall = record_run(r, out, config_dir, args.duration)
+                run = analyze.Run(bag, label=r['name']).analyse()
+                analyze.write_report([run], bag / 'report', make_figures=not args.no_figures)
+                results[r['name']] = {'run': run, 'wall': wall, 'what': r['what'],
+                                      'duration': float(args.duration or r['duration'])}
+    except KeyboardInterrupt:
+        print(f'\ndemo: interrupted; the bags in {out} are complete up to that moment',
+              file=sys.stderr)
+        return 130
     if 'fig4_5-quaternion' in results and 'fig4_5-euler_zyx' in results:
         analyze.write_report([results['fig4_5-quaternion']['run'], results['fig4_5-euler_zyx']['run']],
                              out / 'fig4_5-compare', make_figures=not args.no_figures)
