@@ -1,19 +1,18 @@
 """Shared pytest fixtures: an isolated ROS 2 graph per test session, a private context per test.
 
-Every ROS test runs on its own DDS domain (derived from the pid) and only on loopback, so two
-test runs on one machine, or a user's running nodes, never see each other's topics.
+Every ROS test runs on its own DDS domain (1-100, from the pid; `VSD_TEST_DOMAIN_ID` to choose
+one) and only on loopback, so two test runs on one machine, or a user's running nodes (whatever
+ROS_DOMAIN_ID their shell exports), never see each other's topics. Domains 1-101 keep Fast DDS's
+ports below Linux's ephemeral range.
 """
 import os
 import time
 
 import pytest
 
-os.environ.setdefault('ROS_DOMAIN_ID', str(100 + os.getpid() % 100))
-os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+os.environ['ROS_DOMAIN_ID'] = os.environ.get('VSD_TEST_DOMAIN_ID', str(1 + os.getpid() % 100))
+os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ.setdefault('RCUTILS_COLORIZED_OUTPUT', '0')
-
-REPO = os.path.dirname(os.path.abspath(__file__))
-CONFIG_DIR = os.path.join(REPO, 'config')
 
 
 @pytest.fixture

@@ -27,8 +27,9 @@ import tempfile
 import time
 from pathlib import Path
 
-# A private DDS domain, loopback only: the bench never sees a test run or a user's nodes.
-os.environ['ROS_DOMAIN_ID'] = os.environ.get('VSD_BENCH_DOMAIN_ID', str(200 + os.getpid() % 30))
+# A private DDS domain, loopback only: the bench never sees a test run (domains 1-100) or a
+# user's nodes. 215-232 keep Fast DDS's ports above Linux's ephemeral range.
+os.environ['ROS_DOMAIN_ID'] = os.environ.get('VSD_BENCH_DOMAIN_ID', str(215 + os.getpid() % 18))
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ.setdefault('RCUTILS_COLORIZED_OUTPUT', '0')
 
@@ -278,24 +279,15 @@ def timing_loop(seconds, priority=50, dt=1e-3):
     """The sim's 1 kHz timing loop (sleep, then spin to the deadline) with nothing to do:
     what this machine's scheduler allows, the physical limit of the real-time figures.
     Returns (lateness per cycle in s, missed cycles); SCHED_FIFO `priority` like the sim's."""
-    from vsd_core.timing import sleep_until
+    from vsd_core.timing import periodic, set_fifo
     import threading
     late, missed = [], [0]
 
     def loop():
-        try:
-            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
-        except (AttributeError, OSError):
-            pass          # as the sim: normal scheduling
-        next_t = time.perf_counter() + dt
-        for _ in range(round(seconds / dt)):
-            sleep_until(next_t)    # sleep most of the period, spin the last 0.3 ms
-            lateness = time.perf_counter() - next_t
-            if lateness > dt:
-                missed[0] += 1
-                next_t = time.perf_counter()
+        set_fifo(priority)          # as the sim; normal scheduling where not permitted
+        for _, (lateness, miss) in zip(range(round(seconds / dt)), periodic(dt)):
+            missed[0] += miss
             late.append(lateness)
-            next_t += dt
     t = threading.Thread(target=loop)
     t.start()
     t.join()

@@ -1,8 +1,9 @@
 """Generate tests/FAULTS.md from the fault suite's own case tables (one row per test id).
 
-  scripts/with-env.sh python scripts/faults_md.py      (rewrites tests/FAULTS.md, prints the count)
+  scripts/with-env.sh python scripts/faults_md.py          (rewrites tests/FAULTS.md, prints the count)
+  scripts/with-env.sh python scripts/faults_md.py --check  (exit 1 if tests/FAULTS.md is not what it would write)
 """
-import importlib.util, os, sys
+import argparse, importlib.util, os
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 def load(name):
     spec = importlib.util.spec_from_file_location(name, f'{REPO}/tests/{name}.py')
@@ -30,7 +31,7 @@ row(A, 'in reach as numbers, out of reach after world → base_link', KEEP + '; 
 for p, s in (('x2', '2'), ('x0.5', '0.5'), ('x1e-3', '1e-3')):
     row(A, f'non-unit quaternion (norm {s})', "accepted, normalised (set-point unit to 1e-12); WARN and GoalStatus.reason 'norm … normalised'", tid('goals', 'test_non_unit_quaternion_is_normalised', p))
 row(A, 'unit quaternion (control)', 'accepted, no warning, empty reason', tid('goals', 'test_unit_quaternion_is_not_reported'))
-row(A, '1 kHz goal flood: 1000 goals in ~1 s into the running system, every 10th NaN', 'every goal judged (900 accepted, 100 rejected); the latest good goal is the active set-point in goal node and controller; no bad set-point reaches the controller; torques finite and within limits; a few throttled log lines instead of 100; no conflict reported (one publisher)', tid('goals', 'test_goal_flood_at_1khz_is_absorbed'))
+row(A, '1 kHz goal flood: 1000 goals in ~1 s into the running system, every 10th NaN', 'every goal the node takes off its `goal_pose` queue is judged, once and in order: each NaN one rejected, each good one accepted (the queue is 10 deep, so a burst may drop some: at most 900 accepted, 100 rejected; the last goal always arrives); the latest good goal is the active set-point in goal node and controller; no bad set-point reaches the controller; torques finite and within limits; a few throttled log lines instead of 100; no conflict reported (one publisher)', tid('goals', 'test_goal_flood_at_1khz_is_absorbed'))
 row(A, 'two publishers (nodes operator_a, operator_b) alternate different goals', "detected: 5 conflicts counted, WARN once per warn_period, GoalStatus.reason 'conflicting goals: 3 publishers on /goal_pose (… /operator_a, /operator_b …)'; the latest goal wins", tid('goals', 'test_two_publishers_with_conflicting_goals_are_reported'))
 row(A, 'two publishers sending the same goal', 'no conflict (they agree)', tid('goals', 'test_two_publishers_agreeing_is_no_conflict'))
 row(A, 'one publisher changing its goal quickly', 'no conflict; the new goal is active', tid('goals', 'test_one_publisher_changing_its_goal_is_no_conflict'))
@@ -45,7 +46,7 @@ for k, (_, reason) in S.BAD_STATES.items():
     row(A, texts[k], KEEP + f" (reason '{reason}')", tid('states', 'test_bad_state_is_rejected_and_the_next_good_one_answered', k))
 row(A, 'joints in another order (shuffled, reversed, back)', 'reordered by name, not rejected: the command is bit-identical to the one for the ordered state', tid('states', 'test_joints_in_another_order_are_reordered'))
 for p, case in (('nan-position', 'NaN position'), ('world-frame', "frame 'world'"), ('zero-quaternion', 'zero quaternion')):
-    row(A, f'set-point with {case} published straight on `setpoint` (bypassing the goal node)', 'the controller rejects it too (ERROR `setpoint rejected`), keeps holding its pose; same torque as before', tid('states', 'test_bad_setpoint_on_the_setpoint_topic_is_rejected', p))
+    row(A, f'set-point with {case} published straight on `setpoint` (bypassing the goal node)', 'the controller rejects it too (ERROR `setpoint rejected`), keeps the active set-point (a good one sent before); same torque as before', tid('states', 'test_bad_setpoint_on_the_setpoint_topic_is_rejected', p))
 row(A, 'sim paused via `sim/pause`', "no state → no command (the controller only answers states); after state_timeout WARN 'joint_states stale … not commanding until fresh states arrive'; on resume INFO 'joint_states resumed' and lockstep goes on without a command timeout", tid('states', 'test_paused_sim_makes_the_state_stale_and_resume_recovers'))
 row(A, 'sim process SIGKILLed mid-run (multi-process); then a new sim process', "no command after the kill, WARN 'joint_states stale', controller keeps running; the new sim (time back at 0) is taken as a restart (WARN 'time went back … a new sim, starting over') and controlled from its first state", tid('states', 'test_killed_sim_makes_the_state_stale_and_a_new_sim_is_controlled'))
 
@@ -64,7 +65,7 @@ row(A, 'answer to an older state (wrong stamp)', "ignored (`stale_commands`), WA
 row(A, 'bad first command (before any good one)', 'time does not start: the sim re-publishes t = 0 and steps only on the first good command', tid('commands', 'test_bad_first_command_does_not_start_time'))
 row(A, 'controller falls silent, `timeout_policy: zero`', "one step with zero torque per command_timeout, 1 ms apart, finite; WARN '… stepping with the zero policy'; when commands come back INFO '… timeout step(s): lockstep again'", tid('commands', 'test_silent_controller_meets_the_zero_policy_and_lockstep_resumes'))
 row(A, 'real-time mode: NaN and short commands', 'rejected; zero-order hold of the last good command continues', tid('commands', 'test_realtime_bad_command_keeps_the_held_one'))
-row(A, 'controller process SIGKILLed mid-run (multi-process), then a new controller process', "the sim applies `hold`: one step per command_timeout with the held command (identical efforts, 1 ms apart, finite, within limits), WARN 'no effort_command … stepping with the hold policy'; the new controller restores lockstep (INFO 'lockstep again'); no traceback", tid('commands', 'test_killed_controller_meets_the_timeout_policy_and_a_new_one_resumes_lockstep'))
+row(A, 'controller process SIGKILLed mid-run (multi-process), then a new controller process', "the sim applies `hold`: one step per command_timeout with the held command (the last one the controller sent, non-zero: identical efforts, 1 ms apart, finite, within limits), WARN 'no effort_command … stepping with the hold policy'; the new controller restores lockstep (INFO 'lockstep again'); no traceback", tid('commands', 'test_killed_controller_meets_the_timeout_policy_and_a_new_one_resumes_lockstep'))
 
 A = 'Parameters'
 texts = {'sim-broken-yaml': 'sim: params file with a YAML syntax error', 'sim-missing-file': 'sim: params file that does not exist',
@@ -85,6 +86,7 @@ texts = {'sim-timeout-negative': 'sim `command_timeout` = -1', 'sim-policy-unkno
          'controller-gain-inf': 'controller `ko` = Inf', 'controller-limits-zero': 'controller `effort_limits` all 0', 'controller-c0-length': 'controller `c0` with 8 values',
          'controller-timeout-zero': 'controller `state_timeout` = 0', 'controller-posture-huge': 'controller `posture_gain` = 1e9', 'controller-arm-read-only': 'controller `arm_description` (read-only)',
          'goal-tolerance-negative': 'goal `position_tolerance` < 0', 'goal-transform-length': 'goal `world_to_base` with 6 values', 'goal-transform-nan': 'goal `world_to_base` with NaN',
+         'goal-transform-zero-quaternion': 'goal `world_to_base` with a zero quaternion',
          'goal-sequence-mismatch': 'goal `sequence_times` without poses', 'goal-conflict-window': 'goal `conflict_window` = -1', 'goal-frame-type': 'goal `world_frame` = 5 (wrong type)'}
 for k, (node, name, bad, text) in P.RUNTIME.items():
     text = text.replace('\\[', '[').replace('\\]', ']').replace('(out of range|: must be finite)', 'out of range')
@@ -112,28 +114,63 @@ for k, (pkg, exe, args, text) in L.CASES.items():
 for pkg, exe in (('vsd_sim', 'sim_node'), ('vsd_controller', 'controller_node'), ('vsd_controller', 'goal_node')):
     row(A, f'`{exe} -h`', 'usage with the ROS-arguments hint, exit 0', tid('cli', 'test_help_of_a_node_gives_usage_and_exit_0', f'{pkg}-{exe}'))
 
-n = sum(len(v) for v in rows.values())
-out = ['# Fault suite', '',
-       f'{n} cases, `tests/test_faults_*.py` (launch-free; multi-process where a process must die). Run: '
-       '`scripts/with-env.sh python -m pytest -q tests/test_faults_*.py`. Each case asserts the outcome '
-       '(no crash, no NaN, no torque beyond the limits, set-point unchanged, message counts, the log text).', '']
-for area, rs in rows.items():
-    out += [f'### {area}', '', '| case | expected behaviour | test |', '| --- | --- | --- |']
-    esc = lambda x: x.replace('|', '\\|')  # noqa: E731
-    out += [f'| {esc(c)} | {esc(e)} | {t} |' for c, e, t in rs]
-    out.append('')
-out += ['### Decisions behind the table', '',
-        '- **Conflicting goals** are inferred from the graph: rclpy 7.1.6 hands no publisher gid with a message, '
-        'and a message-info callback fails under the EventsExecutor (`SystemError`). Two *different* accepted goals '
-        'within `conflict_window` (1 s wall, 0 = off) while `goal_pose` has more than one publisher count as a '
-        'conflict; the latest goal still wins. An idle second publisher (e.g. RViz) can make a fast single stream look like one.',
-        '- **Stale state**: the controller answers states and nothing else, so it stops commanding the moment states stop; '
-        '`state_timeout` is when it *says* so. A state older than the last answered one is rejected, unless the state '
-        'had gone stale: then time went back because a new sim started, and the controller starts over with it.',
-        '- **Commands before the first good one** do not start sim time (a faulty controller cannot make the arm fall from its start pose).',
-        '- **Runtime parameters**: rclpy checks read-only flags, types and closed numeric ranges itself and answers the '
-        'caller (`ros2 param set`) with its reason; every other rule is the node\'s table, which also logs the rejection.',
-        '- **Log throttling**: every rejection is counted (the sim counts in `sim/status`, the goal node reports each in `goal/status`); the log gets at most one line '
-        'per kind per `warn_period` (1 s; the goal node adds how many it held back).', '']
-open(f'{REPO}/tests/FAULTS.md', 'w').write('\n'.join(out))
-print(n)
+FAULTS_MD = f'{REPO}/tests/FAULTS.md'
+
+
+def render():
+    """(the text of tests/FAULTS.md, the number of rows)."""
+    n = sum(len(v) for v in rows.values())
+    return '\n'.join(table(n)), n
+
+
+def table(n):
+    out = ['# Fault suite', '',
+           f'{n} cases, `tests/test_faults_*.py` (launch-free; multi-process where a process must die). Run: '
+           '`scripts/with-env.sh python -m pytest -q tests/test_faults_*.py`. Each case asserts the outcome '
+           '(no crash, no NaN, no torque beyond the limits, set-point unchanged, message counts, the log text).', '']
+    for area, rs in rows.items():
+        out += [f'### {area}', '', '| case | expected behaviour | test |', '| --- | --- | --- |']
+        esc = lambda x: x.replace('|', '\\|')  # noqa: E731
+        out += [f'| {esc(c)} | {esc(e)} | {t} |' for c, e, t in rs]
+        out.append('')
+    out += ['### Decisions behind the table', '',
+            '- **Conflicting goals** are inferred from the graph: rclpy 7.1.6 hands no publisher gid with a message, '
+            'and a message-info callback fails under the EventsExecutor (`SystemError`). Two *different* accepted goals '
+            'within `conflict_window` (1 s wall, 0 = off) while `goal_pose` has more than one publisher count as a '
+            'conflict; the latest goal still wins. An idle second publisher (e.g. RViz) can make a fast single stream look like one.',
+            '- **Stale state**: the controller answers states and nothing else, so it stops commanding the moment states stop; '
+            '`state_timeout` is when it *says* so. A state older than the last answered one is rejected, unless the state '
+            'had gone stale: then time went back because a new sim started, and the controller starts over with it.',
+            '- **Commands before the first good one** do not start sim time (a faulty controller cannot make the arm fall from its start pose).',
+            '- **Runtime parameters**: rclpy checks read-only flags, types and closed numeric ranges itself and answers the '
+            'caller (`ros2 param set`) with its reason; every other rule is the node\'s table, which also logs the rejection.',
+            '- **Log throttling**: every rejection is counted (the sim counts in `sim/status`, the goal node reports each in `goal/status`); the log gets at most one line '
+            'per kind per `warn_period` (1 s; the goal node adds how many it held back).', '']
+    return out
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description='Generate tests/FAULTS.md from the fault suite.')
+    ap.add_argument('--check', action='store_true',
+                    help='write nothing; exit 1 if tests/FAULTS.md differs from what would be written')
+    args = ap.parse_args(argv)
+    text, n = render()
+    if args.check:
+        try:
+            with open(FAULTS_MD) as f:
+                current = f.read()
+        except FileNotFoundError:
+            current = None
+        if current != text:
+            print(f'{FAULTS_MD} is out of date: run scripts/with-env.sh python scripts/faults_md.py')
+            return 1
+        print(f'{FAULTS_MD} is up to date ({n} cases)')
+        return 0
+    with open(FAULTS_MD, 'w') as f:
+        f.write(text)
+    print(n)
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

@@ -3,6 +3,7 @@ paper's claims asserted on the bags (not only that files appeared)."""
 import math
 import time
 
+import numpy as np
 import pytest
 
 from vsd_bag import analyze
@@ -42,7 +43,18 @@ def test_fig2_converges_and_the_bag_holds_every_step(tmp_path):
     assert seg['energy']['never_rises'] and seg['energy']['E_start_J'] > 1.0
     assert seg['energy']['balance_ratio'] == pytest.approx(1.0, rel=1e-3)
     counts = run.topic_counts
-    assert counts['/controller/state'] == counts['/effort_command']
+    # Every answer in the bag is a pair: a controller/state and an effort_command with the same
+    # stamp (the joint state answered), each stamp once.
+    from vsd_bag.reader import BagReader
+    with BagReader(run.path) as r:
+        stamps = {}
+        for topic in ('/controller/state', '/effort_command'):
+            _, c = r.columns(topic, ['header.stamp.sec', 'header.stamp.nanosec'])
+            stamps[topic] = np.sort(c['header.stamp.sec'].astype(np.int64) * 1_000_000_000
+                                    + c['header.stamp.nanosec'].astype(np.int64))
+    assert len(stamps['/effort_command']) == counts['/effort_command'] > 0
+    assert np.array_equal(stamps['/controller/state'], stamps['/effort_command'])
+    assert np.all(np.diff(stamps['/effort_command']) == 1_000_000)   # each step answered once
     assert run.joint_states['gaps'] == 0
     assert run.joint_states['answered_by_controller'] == counts['/controller/state']
 

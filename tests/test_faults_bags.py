@@ -191,19 +191,31 @@ def test_full_disk_simulated(context, monkeypatch, tmp_path):
 # ---- bad files -----------------------------------------------------------------------------
 @pytest.fixture(scope='module')
 def bad_files(tmp_path_factory):
-    """A good bag and damaged or foreign variants of it: kind -> path."""
+    """A good bag and damaged or foreign variants of it: kind -> path. The good bag has a
+    /controller/state, so that `analyze` reads its chunks (and `analyze good` succeeds)."""
+    import numpy as np
     from rclpy.serialization import serialize_message
     from sensor_msgs.msg import JointState
+    from vsd_bag import synthetic
+    from vsd_bag.schemas import Definitions
     from vsd_bag.writer import BagWriter, qos_profile
     d = tmp_path_factory.mktemp('bags')
     good = d / 'good'
-    with BagWriter(good, chunk_size=4096) as bag:
+    definitions = Definitions()
+    _, state = synthetic.templates(definitions)
+    ns = np.arange(2000) * 1_000_000
+    states = state.rows(len(ns), **{'header.stamp.sec': ns // 10**9,
+                                    'header.stamp.nanosec': ns % 10**9,
+                                    'pose.position.x': ns * 1e-9, 'energy': 1.0 / (1.0 + ns * 1e-9)})
+    with BagWriter(good, chunk_size=4096, definitions=definitions) as bag:
         ch = bag.add_topic('/joint_states', 'sensor_msgs/msg/JointState', [qos_profile()])
+        cs = bag.add_topic('/controller/state', 'vsd_msgs/msg/ControllerState', [qos_profile()])
         for k in range(2000):
             m = JointState(name=[f'joint{i}' for i in range(1, 8)], position=[k * 1e-3] * 7,
                            velocity=[0.0] * 7, effort=[0.0] * 7)
             m.header.stamp.sec, m.header.stamp.nanosec = divmod(k * 1_000_000, 10**9)
             bag.write(ch, k * 1_000_000, serialize_message(m))
+            bag.write(cs, k * 1_000_000, states[k].tobytes())
     mcap = mcap_file(good)
     size = mcap.stat().st_size
     paths = {}
@@ -219,9 +231,17 @@ def bad_files(tmp_path_factory):
     variant('no-footer', lambda f: os.truncate(f, size - 10))
 
     def corrupt(f):
+        """64 zero bytes amid the compressed messages of the chunk in the middle of the file
+        (not in a message index, which only analyze reads, nor between records)."""
+        from mcap.reader import make_reader
+        with open(f, 'rb') as stream:
+            chunks = make_reader(stream).get_summary().chunk_indexes
         data = bytearray(f.read_bytes())
         mid = len(data) // 2
-        data[mid:mid + 64] = bytes(64)
+        c = min(chunks, key=lambda c: abs(c.chunk_start_offset + c.chunk_length // 2 - mid))
+        assert c.compression == 'zstd' and c.compressed_size > 128
+        at = c.chunk_start_offset + c.chunk_length - c.compressed_size // 2 - 32
+        data[at:at + 64] = bytes(64)   # the records end the chunk record
         f.write_bytes(bytes(data))
     variant('corrupt-middle', corrupt)
     (d / 'picture.mcap').write_bytes(b'\x89PNG\r\n\x1a\n' + bytes(200))
@@ -241,12 +261,12 @@ def bad_files(tmp_path_factory):
 BAD_FILES = {
     'truncated': 'truncated',
     'no-footer': 'truncated',
-    'corrupt-middle': '',
+    'corrupt-middle': 'corrupt chunk',
     'foreign-binary': 'not an MCAP file',
     'yaml-config': 'not an MCAP file',
-    'empty-file': '',
+    'empty-file': 'not an MCAP file',
     'empty-dir': 'not a bag',
-    'garbage-metadata': '',
+    'garbage-metadata': 'not a bag',
     'missing': 'no such file or directory',
 }
 

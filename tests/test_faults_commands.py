@@ -3,6 +3,7 @@ to the effort limits) and the sim keeps stepping with the last good command; a c
 that dies mid-run meets the timeout policy, and lockstep resumes when a new controller
 process starts. Rows of tests/FAULTS.md."""
 import os
+import re
 import signal
 import time
 
@@ -205,6 +206,17 @@ def test_killed_controller_meets_the_timeout_policy_and_a_new_one_resumes_lockst
     assert spin(executor, lambda: len(states) >= n_kill + 3, 10.0)
     held = states[n_kill:]
     assert all(np.array_equal(effort(s), effort(held[0])) for s in held)   # the held command
+    # ... is the last command the controller sent: the state it stepped to (the one the first
+    # timeout waited an answer for) shows it, and every step since applies it again. Gravity
+    # compensation makes it non-zero, so the zero policy would fail here.
+    t_last = re.search(r'no effort_command for t = (\d+\.\d{3}) s within', sim.output)
+    assert t_last, sim.output
+    ns_last = round(float(t_last[1]) * 1000) * 1_000_000
+    [last_commanded] = [s for s in states if stamp_ns(s) == ns_last]
+    assert np.linalg.norm(effort(last_commanded)) > 1.0, effort(last_commanded)
+    assert np.array_equal(effort(held[0]), effort(last_commanded))
+    assert all(np.array_equal(effort(s), effort(last_commanded)) for s in states if stamp_ns(s) > ns_last)
+    assert stamp_ns(held[0]) > ns_last
     assert np.all(np.diff([stamp_ns(s) for s in held]) == 1_000_000)
     # About one step per command_timeout: the sim did not run on without a controller.
     assert len(held) <= (time.monotonic() - t_kill) / 0.2 + 2

@@ -130,7 +130,8 @@ def test_world_frame_goal_out_of_reach_after_transform(rig, capfd):
 def test_non_unit_quaternion_is_normalised(rig, scale, capfd):
     rig.send(pose(q=tuple(scale * c for c in GOOD_Q)), 'setpoint')
     o = rig.setpoints[-1].pose.orientation
-    assert np.allclose([o.x, o.y, o.z, o.w], GOOD_Q, atol=1e-12)
+    assert np.allclose([o.x, o.y, o.z, o.w], GOOD_Q, rtol=0.0, atol=1e-12)
+    assert abs(np.linalg.norm([o.x, o.y, o.z, o.w]) - 1.0) <= 1e-12      # unit to 1e-12
     assert rig.node.counts['normalised'] == 1 and rig.node.counts['rejected'] == 0
     status = rig.statuses[-1]
     assert status.status == GoalStatus.STATUS_ACTIVE and 'normalised' in status.reason
@@ -138,52 +139,83 @@ def test_non_unit_quaternion_is_normalised(rig, scale, capfd):
     assert 'normalised' in capfd.readouterr().err
 
 
-def test_unit_quaternion_is_not_reported(rig):
+def test_unit_quaternion_is_not_reported(rig, capfd):
     rig.send(pose(), 'setpoint')
     assert rig.node.counts['normalised'] == 0 and rig.statuses[-1].reason == ''
+    err = capfd.readouterr().err
+    assert 'set-point 1 from goal_pose' in err, err     # the node's log is captured here ...
+    assert 'normalised' not in err and '[WARN]' not in err, err   # ... and has no warning
 
 
 # ---- flood ---------------------------------------------------------------------------------
 def test_goal_flood_at_1khz_is_absorbed(context, capfd):
-    """1000 goals in about 1 s (every 10th NaN) into the running system: the latest good goal
-    wins, the controller never sees a bad one, torques stay finite and within limits, and the
-    log gets a few throttled lines instead of 100."""
+    """1000 goals in about 1 s (every 10th NaN) into the running system: every goal the node
+    takes off its `goal_pose` queue (10 deep: a burst may overflow it) is judged, in order, each
+    NaN one rejected and each good one accepted; the latest good goal wins, the controller never
+    sees a bad one, torques stay finite and within limits, and the log gets a few throttled lines
+    instead of 100."""
+    import re
+
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
     from vsd_bringup.system import System
     system = System(param_files=[PRODUCTION], context=context)
-    node = rclpy.create_node('flooder', context=context)
-    pub = node.create_publisher(PoseStamped, 'goal_pose', 10)
-    efforts, states = [], []
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
-    deep = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-    node.create_subscription(EffortCommand, 'effort_command', lambda m: efforts.append(m.effort), deep)
-    node.create_subscription(JointState, 'joint_states', lambda m: states.append(m.position), deep)
-    system.add_node(node)
-    assert system.spin_until(lambda: pub.get_subscription_count() > 0 and len(states) > 10, 10.0)
-    n, sent_good = 1000, None
-    t0 = time.monotonic()
-    k = 0
-    while k < n and time.monotonic() < t0 + 20.0:
-        if time.monotonic() >= t0 + 1e-3 * k:
-            x = GOOD_X if k % 2 else OTHER_X
-            if k % 10 == 5:
-                x = (NAN, x[1], x[2])
-            else:
-                sent_good = x
-            pub.publish(pose(x=x))
-            k += 1
-        system.executor.spin_once(timeout_sec=0.0002)
-    flood_s = time.monotonic() - t0
-    goal, ctl = system.goal, system.controller
-    system.spin_until(lambda: goal._setpoint is not None and np.allclose(position(goal._setpoint), sent_good)
-                      and ctl._active is not None and np.allclose(ctl._active[0], sent_good), 10.0)
-    system.spin_until(lambda: False, 0.2)
-    err = capfd.readouterr().err
-    steps = system.sim.stats['steps']
-    limits = np.array(ctl.p['effort_limits'])
-    system.close()
+    try:
+        node = rclpy.create_node('flooder', context=context)
+        pub = node.create_publisher(PoseStamped, 'goal_pose', 10)
+        efforts, states, setpoints, rejections = [], [], [], []
+        deep = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        node.create_subscription(EffortCommand, 'effort_command', lambda m: efforts.append(m.effort), deep)
+        node.create_subscription(JointState, 'joint_states', lambda m: states.append(m.position), deep)
+        # Every accepted goal is published as a set-point, every rejected one announced in a
+        # REJECTED status naming its position: together they say which goals were judged.
+        subs = [node.create_subscription(PoseStamped, 'setpoint', setpoints.append, deep),
+                node.create_subscription(GoalStatus, 'goal/status', lambda m: rejections.append(m.reason)
+                                         if m.status == GoalStatus.STATUS_REJECTED else None, deep)]
+        system.add_node(node)
+        assert system.spin_until(lambda: pub.get_subscription_count() > 0 and len(states) > 10
+                                 and all(s.get_publisher_count() > 0 for s in subs), 10.0)
+        n, sent_good, tags = 1000, None, {}
+        t0 = time.monotonic()
+        k = 0
+        while k < n and time.monotonic() < t0 + 20.0:
+            if time.monotonic() >= t0 + 1e-3 * k:
+                x = GOOD_X if k % 2 else OTHER_X
+                x = (x[0], x[1], x[2] + 1e-6 * k)        # tagged: z says which goal it is
+                tags[x[1:]] = k
+                if k % 10 == 5:
+                    x = (NAN, x[1], x[2])
+                else:
+                    sent_good = x
+                pub.publish(pose(x=x))
+                k += 1
+            system.executor.spin_once(timeout_sec=0.0002)
+        flood_s = time.monotonic() - t0
+        goal, ctl = system.goal, system.controller
+        system.spin_until(lambda: goal._setpoint is not None and np.allclose(position(goal._setpoint), sent_good)
+                          and ctl._active is not None and np.allclose(ctl._active[0], sent_good), 10.0)
+        system.spin_until(lambda: len(setpoints) >= goal.counts['accepted']
+                          and len(rejections) >= goal.counts['rejected'], 5.0)
+        system.spin_until(lambda: False, 0.2)
+        err = capfd.readouterr().err
+        steps = system.sim.stats['steps']
+        limits = np.array(ctl.p['effort_limits'])
+    finally:
+        system.close()
     assert k == n
     received = goal.counts['accepted'] + goal.counts['rejected']
     assert 0 < received <= n and goal.counts['rejected'] <= n // 10
+    # Which goals were judged: the accepted ones by their set-points, the rejected ones by the
+    # position in the reason ('position has NaN/Inf: [nan, y, z]'; floats print exactly).
+    accepted = [tags[(sp.pose.position.y, sp.pose.position.z)] for sp in setpoints]
+    bad = [re.fullmatch(r'position has NaN/Inf: \[nan, (\S+), (\S+)\]', r) for r in rejections]
+    assert all(bad), rejections
+    rejected = [tags[(float(m[1]), float(m[2]))] for m in bad]
+    assert len(accepted) == goal.counts['accepted'] and len(rejected) == goal.counts['rejected']
+    assert all(np.diff(accepted) > 0) and all(np.diff(rejected) > 0)   # each once, in order
+    assert all(k % 10 != 5 for k in accepted)               # every good goal judged was accepted
+    assert all(k % 10 == 5 for k in rejected)               # ... and every NaN one rejected
+    assert accepted[-1] == n - 1                            # the last goal was judged
+    assert np.array_equal(position(setpoints[-1]), sent_good)
     assert goal.counts['conflicts'] == 0                    # one publisher: no conflict
     assert np.allclose(position(goal._setpoint), sent_good)  # the latest good goal is active
     assert np.allclose(ctl._active[0], sent_good)
@@ -208,7 +240,7 @@ def two_senders(context, executor, spin, rig):
     return pubs
 
 
-def test_two_publishers_with_conflicting_goals_are_reported(rig, two_senders, executor, spin, capfd):
+def test_two_publishers_with_conflicting_goals_are_reported(rig, two_senders, capfd):
     a, b = two_senders
     for i in range(3):
         rig.send(pose(x=GOOD_X), 'setpoint', a)
@@ -222,14 +254,14 @@ def test_two_publishers_with_conflicting_goals_are_reported(rig, two_senders, ex
     assert err.count('conflicting goals') == 1, err        # throttled: one line per warn_period
 
 
-def test_two_publishers_agreeing_is_no_conflict(rig, two_senders, executor, spin):
+def test_two_publishers_agreeing_is_no_conflict(rig, two_senders):
     a, b = two_senders
     rig.send(pose(), 'setpoint', a)
     rig.send(pose(), 'setpoint', b)
     assert rig.node.counts['conflicts'] == 0 and rig.statuses[-1].reason == ''
 
 
-def test_one_publisher_changing_its_goal_is_no_conflict(rig, executor, spin):
+def test_one_publisher_changing_its_goal_is_no_conflict(rig):
     rig.send(pose(x=GOOD_X), 'setpoint')
     rig.send(pose(x=OTHER_X), 'setpoint')
     assert rig.node.counts['conflicts'] == 0

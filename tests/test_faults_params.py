@@ -102,6 +102,7 @@ RUNTIME = {
     'goal-tolerance-negative': ('goal', 'position_tolerance', -1e-3, 'position_tolerance: must be > 0.0'),
     'goal-transform-length': ('goal', 'world_to_base', [0.0] * 6, 'world_to_base: expected 7 values, got 6'),
     'goal-transform-nan': ('goal', 'world_to_base', [0.0] * 6 + [math.nan], r'world_to_base\[6\]: must be finite'),
+    'goal-transform-zero-quaternion': ('goal', 'world_to_base', [0.0] * 7, 'world_to_base: its quaternion qx, qy, qz, qw is zero'),
     'goal-sequence-mismatch': ('goal', 'sequence_times', [0.0, 1.0], 'a sequence of 2 times needs 6'),
     'goal-conflict-window': ('goal', 'conflict_window', -1.0, 'conflict_window out of range'),
     'goal-frame-type': ('goal', 'world_frame', 5, "Wrong parameter type, expected 'Type.STRING'"),

@@ -2,8 +2,10 @@
 controller rejects it with its reason and answers the next good one); joints in another order
 are reordered; a stale state (sim paused or killed) stops the commands within state_timeout,
 said on the log, and commanding resumes with fresh states. Rows of tests/FAULTS.md."""
+import math
 import os
 import signal
+import time
 
 import numpy as np
 import pytest
@@ -84,7 +86,7 @@ BAD_STATES = {
 
 
 @pytest.mark.parametrize('case', list(BAD_STATES))
-def test_bad_state_is_rejected_and_the_next_good_one_answered(ctl, case, capfd):
+def test_bad_state_is_rejected_and_the_next_good_one_answered(ctl, executor, spin, case, capfd):
     make, reason = BAD_STATES[case]
     first = ctl.send(joint_state(1))
     assert first is not None
@@ -95,6 +97,11 @@ def test_bad_state_is_rejected_and_the_next_good_one_answered(ctl, case, capfd):
     assert 'joint_states rejected' in err and reason in err, err
     nxt = ctl.send(joint_state(3))                            # still answering
     assert nxt is not None and ctl.controller.counts['answered'] == 2
+    # Only the good states were answered: a command (or state) for the bad one would have been
+    # published before the answer to t = 3 ms, so by now it would be here.
+    assert [stamp_ns(c) for c in ctl.commands] == [1_000_000, 3_000_000]
+    assert spin(executor, lambda: any(stamp_ns(s) == 3_000_000 for s in ctl.states), 10.0)
+    assert [stamp_ns(s) for s in ctl.states] == [1_000_000, 3_000_000]
     for c in (first, nxt):
         tau = np.array(c.effort)
         assert np.all(np.isfinite(tau)) and np.all(np.abs(tau) <= ctl.controller.p['effort_limits'])
@@ -114,17 +121,35 @@ def test_joints_in_another_order_are_reordered(ctl):
 
 @pytest.mark.parametrize('case', ['nan-position', 'world-frame', 'zero-quaternion'])
 def test_bad_setpoint_on_the_setpoint_topic_is_rejected(ctl, executor, spin, case, capfd):
-    """Defence in depth: the controller checks set-points again and keeps holding its pose."""
-    ref = ctl.send(joint_state(1))
+    """Defence in depth: the controller checks set-points again and keeps the active one."""
+    good = PoseStamped()                                     # stamp 0: active from the next state
+    good.header.frame_id = 'base_link'
+    good.pose.position.x, good.pose.position.y, good.pose.position.z = 0.35, -0.31, 0.25
+    good.pose.orientation.x, good.pose.orientation.w = math.sqrt(0.5), math.sqrt(0.5)
+    ctl.setpoint_pub.publish(good)
+    deadline, ms = time.monotonic() + 10.0, 0
+    while not (ctl.states and ctl.states[-1].setpoint_active):   # answer states until it is active
+        assert time.monotonic() < deadline, 'the good set-point never became active'
+        ms += 1
+        assert ctl.send(joint_state(ms)) is not None
+    ref = ctl.commands[-1]
+    active = ctl.controller._active
+    x_good = [good.pose.position.x, good.pose.position.y, good.pose.position.z]
+    assert np.array_equal(active[0], x_good)
     m = PoseStamped()
     m.header.frame_id = 'world' if case == 'world-frame' else 'base_link'
     m.pose.position.x, m.pose.position.y, m.pose.position.z = (float('nan') if case == 'nan-position' else 0.3, -0.3, 0.3)
     m.pose.orientation.w = 0.0 if case == 'zero-quaternion' else 1.0   # the message default is 1
     ctl.setpoint_pub.publish(m)
     assert spin(executor, lambda: ctl.controller.counts['rejected_setpoints'] == 1, 10.0)
-    after = ctl.send(joint_state(2))
-    assert ctl.controller._active is None and ctl.states[-1].setpoint_active is False
-    assert np.array_equal(np.array(after.effort), np.array(ref.effort))   # same state, same hold
+    after = ctl.send(joint_state(ms + 1))
+    assert after is not None and ctl.controller.counts['rejected_setpoints'] == 1
+    assert ctl.controller._active is active                  # the active set-point is unchanged
+    assert np.array_equal(active[0], x_good)
+    assert ctl.states[-1].setpoint_active is True
+    p = ctl.states[-1].setpoint.position
+    assert [p.x, p.y, p.z] == x_good                         # ... and it is what the controller uses
+    assert np.array_equal(np.array(after.effort), np.array(ref.effort))   # same state, same torque
     assert 'setpoint rejected' in capfd.readouterr().err
 
 

@@ -302,3 +302,36 @@ def test_node_set_matches_the_ros_free_runner(context):
     assert np.allclose(t_nodes[:k], ref.t[:k], atol=1e-12, rtol=0.0)
     assert np.max(np.abs(q_nodes[:k] - ref.q[:k])) < 1e-9
     assert np.max(np.abs(q_nodes[k - 1] - q_nodes[0])) > 0.1, 'the arm must have moved'
+
+
+def test_goal_node_judges_joint_states_in_any_joint_order(context):
+    """A JointState with its joints in another order (legal; the controller accepts it)
+    gives the same goal errors as the same state in joint order."""
+    from vsd_controller.goal_node import GoalNode
+    from vsd_core import wire
+    node = GoalNode(context=context, parameter_overrides=[Parameter('settle_time', value=0.0)])
+    try:
+        goal = PoseStamped()
+        goal.header.frame_id = 'base_link'
+        goal.pose.position.x, goal.pose.position.y, goal.pose.position.z = X_TARGET
+        o = goal.pose.orientation
+        o.x, o.y, o.z, o.w = quaternion.to_xyzw(quaternion.from_matrix(R_TARGET))
+        assert node.submit(goal)
+        q = ArmModel().home + 0.05
+        names = [f'joint{i}' for i in range(1, 8)]
+        errors = []
+        for order in (list(range(7)), [6, 2, 0, 5, 1, 4, 3]):
+            msg = wire.JointStateView()
+            msg.header = wire.Header(wire.Stamp(1, 0), '')
+            msg.name = [names[i] for i in order]
+            msg.position = tuple(q[i] for i in order)
+            msg.velocity = msg.effort = (0.0,) * 7
+            node._status.position_error = node._status.orientation_error = -1.0
+            node._on_state(msg)
+            errors.append((node._status.position_error, node._status.orientation_error))
+        pos, ori_deg = pose_error(*ArmModel().forward(q))
+        assert errors[0] == pytest.approx((pos, math.radians(ori_deg)), rel=1e-9)
+        assert errors[1] == errors[0]
+    finally:
+        node.destroy_node()
+

@@ -76,7 +76,7 @@ def test_reset_home_joints_pose_and_bad_requests(rig):
     res = call('reset', ResetSim.Request(target=ResetSim.Request.TARGET_HOME))
     home = ArmModel().home
     assert res.success and np.allclose(res.joint_positions, home)
-    assert system.sim_time == t, 'a reset must not move sim time back'
+    assert system.sim_time == pytest.approx(t + 0.001), 'a reset moves sim time one step on, never back'
     q = [0.1, 0.4, -0.2, 1.0, 0.3, -0.5, 0.2]
     res = call('reset', ResetSim.Request(target=ResetSim.Request.TARGET_JOINTS, joint_positions=q))
     assert res.success and np.allclose(system.sim.physics.q, q) and not system.sim.physics.qdot.any()
@@ -89,6 +89,8 @@ def test_reset_home_joints_pose_and_bad_requests(rig):
     assert res.success, res.message
     x, R = ArmModel().forward(np.array(res.joint_positions))
     assert np.linalg.norm(x - [0.35, -0.31, 0.3]) < 1e-6
+    R_target = euler.zxy_to_matrix(np.radians([90.0, 25.0, 0.0]))
+    assert quaternion.angle(quaternion.from_matrix(R_target.T @ R)) < 1e-6
     before = system.sim.physics.q
     for bad in (ResetSim.Request(target=ResetSim.Request.TARGET_JOINTS, joint_positions=[0.0] * 6),
                 ResetSim.Request(target=ResetSim.Request.TARGET_JOINTS, joint_positions=[math.nan] * 7),
@@ -96,6 +98,26 @@ def test_reset_home_joints_pose_and_bad_requests(rig):
         res = call('reset', bad)
         assert not res.success and res.message
         assert np.array_equal(system.sim.physics.q, before), 'a rejected reset changed the state'
+
+
+def test_reset_while_running_steps_with_the_answer_to_the_new_state(rig):
+    """Lockstep, running: the first step after a reset applies the controller's answer to
+    the reset state (its torque at the new pose), not an answer to the state before it."""
+    from vsd_controller import runner
+    from vsd_controller.law import VsdLaw
+    system, states, _, call = rig
+    system.run_until(0.1)
+    rejected = system.controller.counts['rejected_states']
+    q = [0.1, 0.4, -0.2, 1.0, 0.3, -0.5, 0.2]
+    assert call('reset', ResetSim.Request(target=ResetSim.Request.TARGET_JOINTS, joint_positions=q)).success
+    system.run_until(system.sim_time + 0.05)
+    ns = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in states]
+    [k] = [i for i, m in enumerate(states) if np.allclose(m.position, q, rtol=0.0, atol=1e-12)]
+    assert ns[k + 1] == ns[k] + 1_000_000 and ns[k] > ns[k - 1]
+    target = runner.Setpoint.from_zxy_deg(0.0, (0.35, -0.31, 0.3), (90.0, 25.0, 0.0))
+    tau = VsdLaw(ArmModel()).compute(np.array(q), np.zeros(7), target.x_d, target.xi_d).tau
+    np.testing.assert_allclose(states[k + 1].effort, tau, rtol=0.0, atol=1e-9)
+    assert system.controller.counts['rejected_states'] == rejected   # the reset state was answered
 
 
 def test_realtime_mode_holds_the_latest_command_and_reports_timing(context):

@@ -129,7 +129,7 @@ def test_message_round_trip(context, executor, spin, make):
     sent = make()
     got = _round_trip(context, executor, spin, type(sent), sent)
     assert got == sent
-    assert got is not sent
+    assert got != type(sent)()      # real values crossed the wire: `==` above is not vacuous
 
 
 def test_services_round_trip(context, executor, spin):

@@ -40,6 +40,24 @@ def test_known_settling_time_and_overshoot(step_bag):
     assert run.joint_states['answered_by_controller'] == 6000
 
 
+def test_known_realtime_statistics(step_bag):
+    """The sim/status of the synthetic run, as analyze reports it (JSON and report.md)."""
+    from vsd_bag.analyze import Run, markdown
+    run = Run(step_bag).analyse()
+    rt = dict(run.summary()['realtime'])
+    assert rt.pop('real_time_factor') == pytest.approx({'median': 1.0, 'min': 0.98, 'max': 1.02},
+                                                       rel=1e-12)
+    assert rt.pop('mode') == 'realtime'
+    assert rt == pytest.approx({
+        'samples': 5, 'period_jitter_p50_max_s': 30e-6, 'period_jitter_p99_max_s': 120e-6,
+        'period_jitter_max_max_s': 240e-6, 'missed_cycles': 2, 'command_timeouts': 0,
+        'rejected_commands': 0, 'clamped_commands': 0, 'steps': 5000}, rel=1e-12)
+    assert run.topic_counts['/sim/status'] == 5
+    assert ('Real time (step): mode realtime, real-time factor median 1.00 (min 0.98), '
+            'jitter p99 max 0.120 ms, missed cycles 2, command timeouts 0.'
+            in markdown([run], [], 'synthetic'))
+
+
 def test_energy_rise_is_reported(tmp_path):
     from vsd_bag.analyze import Run
     from vsd_bag.synthetic import write_step_bag

@@ -91,7 +91,7 @@ def test_columns_match_generic_decoder(small_bag):
     with BagReader(path) as r:
         t, cols = r.columns('/joint_states')
         ref = list(r.decoded('/joint_states'))
-        slow_t, slow = r._columns_generic('/joint_states', r.topics['/joint_states'], None)
+        slow_t, slow = r._columns_generic('/joint_states', None)
     assert len(t) == 2000 and (t == np.arange(2000) * 1_000_000).all()
     stamps = cols['header.stamp.sec'] * 1_000_000_000 + cols['header.stamp.nanosec']
     assert (stamps == np.arange(2000) * 1_000_000).all()
@@ -216,9 +216,8 @@ def test_writer_refuses_an_existing_bag(small_bag):
 
 
 def test_vectorised_rotations_match_vsd_core():
-    quaternion = pytest.importorskip('vsd_core.quaternion')
-    euler = pytest.importorskip('vsd_core.euler')
     from vsd_bag import rotations
+    from vsd_core import euler, quaternion
     rng = np.random.default_rng(5)
     q = rng.normal(size=(50, 4))
     q /= np.linalg.norm(q, axis=1, keepdims=True)
@@ -232,3 +231,73 @@ def test_vectorised_rotations_match_vsd_core():
                                    quaternion.rotation_vector(err[k]), atol=1e-9)
         np.testing.assert_allclose(euler.zxy_to_matrix(zxy[k]), quaternion.to_matrix(q[k]),
                                    atol=1e-9)
+
+
+def test_vectorised_zxy_matches_vsd_core_at_the_singularity():
+    """At b = +/-90 deg ZXY is singular: the rows follow vsd_core's rule (c = 0, a takes the
+    whole rotation about the aligned axes), not the noise of atan2 of two round-off zeros."""
+    from vsd_bag import rotations
+    from vsd_core import euler, quaternion
+    angles = [(a, b, c) for b in (np.pi / 2, -np.pi / 2)
+              for a, c in ((0.3, 0.2), (-2.0, 1.1), (3.0, -3.0), (0.0, 0.7))]
+    q = np.array([euler.zxy_to_quaternion(abc) for abc in angles])
+    zxy = rotations.to_zxy(q)
+    for k in range(len(q)):
+        np.testing.assert_allclose(zxy[k], euler.matrix_to_zxy(quaternion.to_matrix(q[k])),
+                                   atol=1e-12)
+        np.testing.assert_allclose(euler.zxy_to_matrix(zxy[k]), quaternion.to_matrix(q[k]),
+                                   atol=1e-12)
+    assert (zxy[:, 2] == 0.0).all()
+    np.testing.assert_allclose(np.abs(zxy[:, 1]), np.pi / 2, atol=1e-15)
+    np.testing.assert_allclose(rotations.to_zxy(q.reshape(2, 4, 4)), zxy.reshape(2, 4, 3))
+
+
+def test_recover_a_bag_cut_inside_any_record(small_bag, tmp_path):
+    """A cut inside a chunk, its message indices (a torn one raised struct.error) or between
+    records: recover keeps every message of the chunks before the cut, nothing after it."""
+    from vsd_bag.reader import BagReader
+    from vsd_bag.writer import recover
+    path, data = small_bag
+    with BagReader(path) as r:
+        ends = [(c.chunk_start_offset, c.chunk_start_offset + c.chunk_length,
+                 c.chunk_start_offset + c.chunk_length + c.message_index_length)
+                for c in r.summary.chunk_indexes]
+        per_chunk = [sum(len(r._index_entries(o)) for o in c.message_index_offsets.values())
+                     for c in r.summary.chunk_indexes]
+    assert len(ends) >= 3
+    cuts = []
+    for k, (start, chunk_end, index_end) in enumerate(ends):
+        for cut in (start + 30, chunk_end - 1, chunk_end + 1, chunk_end + 13, index_end - 3):
+            cuts.append((cut, sum(per_chunk[:k + (cut >= chunk_end)])))
+    for i, (cut, kept) in enumerate(cuts):
+        bag = tmp_path / f'cut{i}'
+        mcap = _truncate(path, bag, 1.0)
+        os.truncate(mcap, cut)
+        report = recover(bag)
+        assert not report.complete and report.messages == kept, (cut, report)
+        with BagReader(bag) as r:
+            got = sorted((t, lt, bytes(b)) for t, lt, b in r.messages())
+        want = sorted((t, lt, b) for t, msgs in data.items() for lt, b in msgs)
+        assert len(got) == kept and set(got) <= set(want), cut
+
+
+@pytest.mark.parametrize('offset, size, problem', [
+    (9, 64, r'corrupt: 550 of the 2200 messages'),   # header zeroed, CRC 0: its 550 read as none
+    (37, 4, r'corrupt chunk'),                        # compression length 0: a huge record length
+])
+def test_a_damaged_chunk_header_is_one_clear_error(small_bag, tmp_path, offset, size, problem):
+    """A chunk whose header fields are zeroed is a BagError from messages() (what play reads),
+    not a bag that silently lacks the chunk's messages, nor a MemoryError."""
+    from vsd_bag.reader import BagError, BagReader
+    path, _ = small_bag
+    damaged = tmp_path / 'damaged'
+    shutil.copytree(path, damaged)
+    mcap = next(damaged.glob('*.mcap'))
+    with BagReader(damaged) as r:
+        start = r.summary.chunk_indexes[1].chunk_start_offset + offset
+    raw = bytearray(mcap.read_bytes())
+    raw[start:start + size] = bytes(size)
+    mcap.write_bytes(bytes(raw))
+    with BagReader(damaged) as r:
+        with pytest.raises(BagError, match=problem):
+            list(r.messages())

@@ -1,15 +1,17 @@
-"""Ctrl-C while a bag is written: under ``interrupts_between_writes`` the KeyboardInterrupt
-waits for the write in progress, so the bag closes complete; without it the pinned mcap
-Writer leaves a chunk whose index points past its end (what CI once caught)."""
+"""Ctrl-C while a bag is written. Python's own handler raises KeyboardInterrupt at any bytecode,
+and one inside a write tears the chunk (the pinned mcap Writer indexes a message before it
+writes it: what CI once caught); under ``vsd_core.signals.stop_on_signals`` (how ``record`` and
+``demo`` take Ctrl-C) the signal only asks to stop, so every write completes."""
 import signal
 
 import numpy as np
 import pytest
 
 from vsd_bag.reader import BagError, BagReader
-from vsd_bag.writer import BagWriter, interrupts_between_writes
+from vsd_bag.writer import BagWriter, _DirectStream
+from vsd_core.signals import stop_on_signals
 
-N = 40              # messages written before the interrupt arrives inside the next one
+N = 40              # messages written before the signal arrives inside the next one
 TOPIC = '/joint_states'
 
 
@@ -21,9 +23,9 @@ def default_sigint():
     signal.signal(signal.SIGINT, previous)
 
 
-def _interrupt_inside(monkeypatch, target, attribute, when):
+def _signal_inside(monkeypatch, target, attribute, when):
     """Raise SIGINT in this process at the start of the first call of target.attribute for
-    which ``when(call number, *args)`` is true."""
+    which ``when(call number, *args)`` is true (the handler runs there, before the work)."""
     original = getattr(target, attribute)
     calls, done = [0], []
 
@@ -31,7 +33,7 @@ def _interrupt_inside(monkeypatch, target, attribute, when):
         calls[0] += 1
         if not done and when(calls[0], *args):
             done.append(calls[0])
-            signal.raise_signal(signal.SIGINT)   # the handler runs here, before the write
+            signal.raise_signal(signal.SIGINT)
         return original(*args, **kwargs)
     monkeypatch.setattr(target, attribute, wrapped)
     return done
@@ -45,16 +47,21 @@ def _chunk(call, stream, data):
     return bytes(data[:1]) == b'\x06'   # a Chunk record (opcode 0x06)
 
 
-def _write_until_interrupted(path, make, chunk_interval=1.0):
-    """Write messages 1.. until a KeyboardInterrupt comes out of write(); close; return the
-    bytes of every write() that was entered. ``make(k)``: the bytes of message k."""
+def _record(path, make, stop=None, n=4 * N, chunk_interval=1.0):
+    """Write messages 1..n the way the recorder does: stop at the first write after a stop
+    request or at a KeyboardInterrupt out of write(); close. Returns the bytes of every
+    write() that was entered."""
     bag = BagWriter(path, chunk_interval=chunk_interval)
     channel = bag.add_topic(TOPIC, 'sensor_msgs/msg/JointState')
     entered = []
-    with pytest.raises(KeyboardInterrupt):
-        for k in range(1, 10 * N):
+    try:
+        for k in range(1, n + 1):
+            if stop:
+                break
             entered.append(make(k))
             bag.write(channel, k * 1_000_000, entered[-1])
+    except KeyboardInterrupt:
+        pass
     bag.close()
     return entered
 
@@ -66,58 +73,60 @@ def _read_all(path):
         return times, cols, datas, r.message_count
 
 
-def test_without_the_guard_an_interrupt_inside_a_write_corrupts_the_bag(
+def test_without_the_stop_request_a_signal_inside_a_write_corrupts_the_bag(
         default_sigint, monkeypatch, tmp_path, definitions, make_joint_state):
-    """The hazard the guard exists for (if a newer mcap fixes it, this test says so)."""
+    """The hazard (if a newer mcap orders its writes safely, this test says so)."""
     from mcap.records import Message
-    _interrupt_inside(monkeypatch, Message, 'write', _nth(N + 1))
-    entered = _write_until_interrupted(
-        tmp_path / 'torn', lambda k: make_joint_state(definitions.typestore, k))
-    assert len(entered) == N + 1
+    done = _signal_inside(monkeypatch, Message, 'write', _nth(N + 1))
+    entered = _record(tmp_path / 'torn', lambda k: make_joint_state(definitions.typestore, k))
+    assert done and len(entered) == N + 1
     with pytest.raises(BagError, match='corrupt chunk'):
         _read_all(tmp_path / 'torn')
 
 
 @pytest.mark.parametrize('where', ['message record', 'chunk on its way to the OS'])
-def test_an_interrupt_inside_a_write_waits_for_its_end(
+def test_a_signal_inside_a_write_only_asks_to_stop(
         where, monkeypatch, tmp_path, definitions, make_joint_state):
     from mcap.records import Message
-    from vsd_bag.writer import _DirectStream
     if where == 'message record':
-        _interrupt_inside(monkeypatch, Message, 'write', _nth(N + 1))
+        done = _signal_inside(monkeypatch, Message, 'write', _nth(N + 1))
+        interval = 1.0
     else:   # the first chunk closes at 20 ms of log time: inside the write of message 21
-        _interrupt_inside(monkeypatch, _DirectStream, 'write', _chunk)
-    with interrupts_between_writes():
-        entered = _write_until_interrupted(
-            tmp_path / 'bag', lambda k: make_joint_state(definitions.typestore, k), 0.02)
+        done = _signal_inside(monkeypatch, _DirectStream, 'write', _chunk)
+        interval = 0.02
+    with stop_on_signals() as stop:
+        entered = _record(tmp_path / 'bag', lambda k: make_joint_state(definitions.typestore, k),
+                          stop, chunk_interval=interval)
+    assert done and stop.requested and stop.signal == signal.SIGINT
     times, cols, datas, count = _read_all(tmp_path / 'bag')
-    # Every message whose write() was entered is in the bag, byte for byte, the last included.
+    # The write the signal arrived in completed; the next one was not started.
+    assert len(entered) < 4 * N
     assert datas == entered and count == len(entered) == len(times)
     assert np.array_equal(times, np.arange(1, len(entered) + 1) * 1_000_000)
     assert cols['position'].shape == (len(entered), 7)
     assert (tmp_path / 'bag' / 'metadata.yaml').is_file()
 
 
-def test_an_interrupt_inside_close_waits_for_the_summary(monkeypatch, tmp_path, definitions,
-                                                          make_joint_state):
-    from vsd_bag.writer import _DirectStream
-    with interrupts_between_writes():
+def test_a_signal_inside_close_leaves_a_complete_bag(monkeypatch, tmp_path, definitions,
+                                                     make_joint_state):
+    with stop_on_signals() as stop:
         bag = BagWriter(tmp_path / 'bag')
         channel = bag.add_topic(TOPIC, 'sensor_msgs/msg/JointState')
         for k in range(1, N + 1):
             bag.write(channel, k * 1_000_000, make_joint_state(definitions.typestore, k))
-        _interrupt_inside(monkeypatch, _DirectStream, 'write', _nth(1))
-        with pytest.raises(KeyboardInterrupt):
-            bag.close()
+        done = _signal_inside(monkeypatch, _DirectStream, 'write', _nth(1))
+        bag.close()
+    assert done and stop.requested
     times, _, _, count = _read_all(tmp_path / 'bag')
     assert count == len(times) == N
     assert (tmp_path / 'bag' / 'metadata.yaml').is_file()
 
 
-def test_an_interrupt_between_writes_is_raised_at_once_and_handlers_are_restored():
+def test_the_second_signal_forces_a_stop_and_handlers_are_restored():
     before = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
-    with interrupts_between_writes():
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            with pytest.raises(KeyboardInterrupt):
-                signal.raise_signal(sig)
+    with stop_on_signals() as stop:
+        signal.raise_signal(signal.SIGTERM)
+        assert stop.requested and stop.signal == signal.SIGTERM
+        with pytest.raises(KeyboardInterrupt):
+            signal.raise_signal(signal.SIGINT)
     assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == before

@@ -150,6 +150,13 @@ def test_bag_opens_with_rosbags_and_mcap_ros2(recorded):
                 last = msg
     assert n == sum(len(v) for v in sent.values())
     assert last.orientation_error == 'quaternion' and len(last.tau_posture) == 7
+    with open(mcap_file, 'rb') as f:   # sequence numbers count each topic's messages from 0
+        sequences = {t: [] for t in TOPICS}
+        for _, channel, message in make_reader(f).iter_messages(topics=TOPICS,
+                                                               log_time_order=False):
+            sequences[channel.topic].append(message.sequence)
+    assert sequences == {
+        t: list(range(len(sent[t]))) for t in TOPICS}
     info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
     listed = {t['topic_metadata']['name']: (t['message_count'], t['topic_metadata']['type'])
               for t in info['topics_with_message_count']}
@@ -218,6 +225,28 @@ def test_play_publishes_clock_from_log_time(small_bag, context, executor, spin):
     assert player.published['/joint_states'] == 2000
     player.destroy_node()
     node.destroy_node()
+
+
+@pytest.mark.parametrize('topics, problem', [
+    (['/nope'], r'small_0\.mcap: no topic /nope in the bag'),
+    (None, r'no module named .no_such_pkg'),
+], ids=['missing-topic', 'unknown-type'])
+def test_play_closes_the_bag_when_it_cannot_start(small_bag, context, monkeypatch, topics,
+                                                  problem):
+    from vsd_bag import play
+    from vsd_bag.reader import BagError, BagReader
+    opened = []
+
+    class Tracked(BagReader):
+        def __init__(self, path):
+            super().__init__(path)
+            opened.append(self)
+            if topics is None:   # a topic whose type has no Python package here
+                self.topics['/clock'].type = 'no_such_pkg/msg/Clock'
+    monkeypatch.setattr(play, 'BagReader', Tracked)
+    with pytest.raises((BagError, ImportError), match=f'(?i){problem}'):
+        play.Player(small_bag[0], topics=topics, context=context)
+    assert len(opened) == 1 and opened[0]._file.closed and opened[0]._map is None
 
 
 def test_full_disk_stops_the_recorder_with_a_clear_error(tmp_path, context, executor):

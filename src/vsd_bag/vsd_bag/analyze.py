@@ -26,10 +26,10 @@ STATE_TYPE = 'vsd_msgs/msg/ControllerState'
 JOINT_TOPIC = '/joint_states'
 JOINT_TYPE = 'sensor_msgs/msg/JointState'
 SIM_STATUS_TOPIC = '/sim/status'
-SETPOINT_TOPIC = '/setpoint'
 
 
-def _vec(cols, prefix, names='xyz'):
+def vec(cols, prefix, names='xyz'):
+    """The columns ``prefix.x``, ``prefix.y``, ... as one (N, len(names)) float array."""
     return np.stack([cols[f'{prefix}.{n}'] for n in names], axis=1).astype(float)
 
 
@@ -44,33 +44,30 @@ class Run:
         self.path = Path(path)
         self.label = label
         with BagReader(path) as reader:
-            reader.require(STATE_TOPIC, STATE_TYPE)
-            wanted = {STATE_TOPIC: None}
+            wanted = {STATE_TOPIC: None}    # columns_many checks that it is there, of its type
             types = {STATE_TOPIC: STATE_TYPE}
             if JOINT_TOPIC in reader.topics:
                 wanted[JOINT_TOPIC] = ['header.stamp.sec', 'header.stamp.nanosec', 'position',
                                        'velocity', 'effort']
                 types[JOINT_TOPIC] = JOINT_TYPE
-            got = reader.columns_many(wanted, types)
-            self.status = None
             if SIM_STATUS_TOPIC in reader.topics:
-                self.status = reader.columns(SIM_STATUS_TOPIC)[1]
-            self.setpoint_messages = 0
-            if SETPOINT_TOPIC in reader.topics:
-                self.setpoint_messages = reader.topics[SETPOINT_TOPIC].count
+                wanted[SIM_STATUS_TOPIC] = None
+            got = reader.columns_many(wanted, types)   # one pass over the chunks
+            self.status = got[SIM_STATUS_TOPIC][1] if SIM_STATUS_TOPIC in got else None
+            self.realtime = metrics.realtime_stats(self.status)
             self.topic_counts = {t.name: t.count for t in reader.topics.values()}
             self.mcap_path = reader.mcap_path
         _, cs = got[STATE_TOPIC]
         if not len(cs.get('header.stamp.sec', [])):
             raise BagError(f'{self.mcap_path}: topic {STATE_TOPIC} has no messages')
         self.t = _stamp(cs) * 1e-9
-        self.x = _vec(cs, 'pose.position')
-        self.xi = rotations.from_xyzw(_vec(cs, 'pose.orientation', 'xyzw'))
-        self.x_d = _vec(cs, 'setpoint.position')
-        self.xi_d = rotations.from_xyzw(_vec(cs, 'setpoint.orientation', 'xyzw'))
+        self.x = vec(cs, 'pose.position')
+        self.xi = rotations.from_xyzw(vec(cs, 'pose.orientation', 'xyzw'))
+        self.x_d = vec(cs, 'setpoint.position')
+        self.xi_d = rotations.from_xyzw(vec(cs, 'setpoint.orientation', 'xyzw'))
         self.active = np.asarray(cs['setpoint_active'], dtype=bool)
-        self.zxy = _vec(cs, 'euler_zxy')
-        self.zyx = _vec(cs, 'euler_zyx')
+        self.zxy = vec(cs, 'euler_zxy')
+        self.zyx = vec(cs, 'euler_zyx')
         self.mode = str(np.asarray(cs['orientation_error'])[-1])
         self.pos_err = np.linalg.norm(self.x - self.x_d, axis=1)
         self.theta = rotations.angle(rotations.error(self.xi_d, self.xi))
@@ -114,7 +111,7 @@ class Run:
                 'orientation_error': self.mode, 'topics': self.topic_counts,
                 'duration_s': float(self.t[-1] - self.t[0]),
                 'joint_states': self.joint_states,
-                'realtime': metrics.realtime_stats(self.status),
+                'realtime': self.realtime,
                 'energy_never_rises': all(s.get('energy', {}).get('never_rises', True)
                                           for s in self.segments),
                 'segments': self.segments}
@@ -187,7 +184,7 @@ def markdown(runs, figures, title):
         out.append(f'| {name} | ' + ' | '.join(get(s) for r in runs for s in r.segments) + ' |')
     out.append('')
     for r in runs:
-        rt = metrics.realtime_stats(r.status)
+        rt = r.realtime
         if rt:
             out.append(f"Real time ({r.label or r.path.name}): mode {rt.get('mode', '?')}, "
                        f"real-time factor median {rt['real_time_factor']['median']:.2f} "

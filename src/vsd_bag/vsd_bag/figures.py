@@ -20,10 +20,8 @@ def _thin(n):
 
 
 def _targets(run):
-    """Set-point positions (K, 3) and ZXY angles (K, 3) deg of the run's segments."""
-    pos = np.array([s['target']['position_m'] for s in run.segments]).reshape(-1, 3)
-    zxy = np.array([s['target']['zxy_deg'] for s in run.segments]).reshape(-1, 3)
-    return pos, zxy
+    """Set-point positions (K, 3) of the run's segments."""
+    return np.array([s['target']['position_m'] for s in run.segments]).reshape(-1, 3)
 
 
 def _save(fig, path):
@@ -31,6 +29,22 @@ def _save(fig, path):
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def _panels():
+    """Two panels over one sim-time axis."""
+    return plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+
+
+def _finish(fig, axes, path, **legend):
+    """Sim-time label under the last axes, a legend (``legend``: its keywords) and a grid on
+    each, then save."""
+    axes = np.atleast_1d(axes)
+    axes[-1].set_xlabel('sim time [s]')
+    for ax in axes:
+        ax.legend(**legend)
+        ax.grid(alpha=0.3)
+    return _save(fig, path)
 
 
 def trajectory(runs, path):
@@ -43,7 +57,7 @@ def trajectory(runs, path):
         x = run.x[s]
         ax3.plot(x[:, 0], x[:, 1], x[:, 2], label=run.label)
         ax2.plot(x[:, 0], x[:, 2], label=run.label)
-        pos, _ = _targets(run)
+        pos = _targets(run)
         ax3.scatter(pos[:, 0], pos[:, 1], pos[:, 2], marker='x', color='k')
         ax2.scatter(pos[:, 0], pos[:, 2], marker='x', color='k')
         ax2.scatter(run.x[0, 0], run.x[0, 2], marker='o', color='k', s=12)
@@ -61,7 +75,7 @@ def trajectory(runs, path):
 
 def pose(runs, path):
     """Fig. 3: position and ZXY orientation vs time, set-points dashed."""
-    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    fig, axes = _panels()
     for run in runs:
         s = _thin(len(run.t))
         for k, name in enumerate('xyz'):
@@ -75,16 +89,12 @@ def pose(runs, path):
             axes[1].plot(run.t[s], sx[s, k], 'k--', lw=0.7)
     axes[0].set_ylabel('position [m]')
     axes[1].set_ylabel('ZXY angles [deg]')
-    axes[1].set_xlabel('sim time [s]')
-    for ax in axes:
-        ax.legend(fontsize=7, ncol=3)
-        ax.grid(alpha=0.3)
-    return _save(fig, path)
+    return _finish(fig, axes, path, fontsize=7, ncol=3)
 
 
 def quaternion(runs, path):
     """Fig. 5: quaternion components of xi (desired dashed) and the errors."""
-    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    fig, axes = _panels()
     for run in runs:
         s = _thin(len(run.t))
         for k, name in enumerate(('eta', 'eps_x', 'eps_y', 'eps_z')):
@@ -95,55 +105,41 @@ def quaternion(runs, path):
     axes[0].set_ylabel('quaternion xi = (eta, eps)')
     axes[1].set_ylabel('error')
     axes[1].set_yscale('symlog', linthresh=1e-2)
-    axes[1].set_xlabel('sim time [s]')
-    for ax in axes:
-        ax.legend(fontsize=7, ncol=4)
-        ax.grid(alpha=0.3)
-    return _save(fig, path)
+    return _finish(fig, axes, path, fontsize=7, ncol=4)
 
 
 def energy(runs, path):
     """Corrected Eq. (28): E(t) and its terms; D = -dE/dt below."""
-    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    fig, axes = _panels()
     for run in runs:
-        if run.energy is None:
-            continue
         s = _thin(len(run.t))
         lab = f' {run.label}' if run.label else ''
         axes[0].plot(run.t[s], run.energy[s], lw=1.5, label='E' + lab)
         for name, values in run.energy_terms.items():
             axes[0].plot(run.t[s], values[s], lw=0.8, label=name + lab)
-        if run.dissipation is not None:
-            axes[1].plot(run.t[s], run.dissipation[s], label='D' + lab)
+        axes[1].plot(run.t[s], run.dissipation[s], label='D' + lab)
     axes[0].set_ylabel('energy [J]')
     axes[1].set_ylabel('dissipation D [W]')
-    axes[1].set_xlabel('sim time [s]')
-    for ax in axes:
-        ax.legend(fontsize=7, ncol=3)
-        ax.grid(alpha=0.3)
-    return _save(fig, path)
+    return _finish(fig, axes, path, fontsize=7, ncol=3)
 
 
 def torques(runs, path):
     """Applied joint torques (joint_states effort) vs time."""
     fig, ax = plt.subplots(figsize=(9, 3.5))
     for run in runs:
-        if run.js_t is None or run.js_effort is None or not len(run.js_t):
+        if run.js_t is None or not len(run.js_t):   # js_effort is None just when js_t is
             continue
         s = _thin(len(run.js_t))
         for j in range(run.js_effort.shape[1]):
             ax.plot(run.js_t[s], run.js_effort[s, j], lw=0.8,
                     label=f'joint{j + 1} {run.label}'.strip())
     ax.set_ylabel('applied torque [N m]')
-    ax.set_xlabel('sim time [s]')
-    ax.legend(fontsize=6, ncol=7)
-    ax.grid(alpha=0.3)
-    return _save(fig, path)
+    return _finish(fig, ax, path, fontsize=6, ncol=7)
 
 
 def euler_compare(runs, path):
     """Sec. 4.2 / Fig. 4: ZYX pitch and orientation error of several runs side by side."""
-    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    fig, axes = _panels()
     for run in runs:
         s = _thin(len(run.t))
         axes[0].plot(run.t[s], np.degrees(run.zyx[s, 1]), label=f'pitch {run.label}')
@@ -152,8 +148,4 @@ def euler_compare(runs, path):
     axes[0].axhline(-90.0, color='k', lw=0.6, ls=':')
     axes[0].set_ylabel('ZYX pitch [deg]')
     axes[1].set_ylabel('orientation error [deg]')
-    axes[1].set_xlabel('sim time [s]')
-    for ax in axes:
-        ax.legend(fontsize=8)
-        ax.grid(alpha=0.3)
-    return _save(fig, path)
+    return _finish(fig, axes, path, fontsize=8)

@@ -20,10 +20,12 @@ from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock as ClockMsg
 
 from vsd_bag.reader import BagError, BagReader
 from vsd_bag.record import message_class, spin_until_shutdown
+from vsd_core.signals import stop_on_signals
 
 TICK = 0.001        # s (wall) between publishing rounds
 MAX_PER_TICK = 50   # messages per round at most, so subscribers in the same executor keep up
@@ -55,8 +57,22 @@ class Player(Node):
         super().__init__(node_name, **kwargs)
         if not rate > 0.0:
             raise ValueError(f'rate must be > 0, not {rate}')
-        self.reader = BagReader(bag)
         self.rate, self.loop, self.clock = rate, loop, clock
+        self.done = False
+        self.error = None
+        self._clock_period = 1.0 / clock_hz
+        self.reader = BagReader(bag)
+        try:
+            self._open(topics, clock)
+            self._start()
+        except BaseException:   # a missing topic, an unknown type, a corrupt first chunk
+            self.reader.close()
+            raise
+        self.published = {name: 0 for name in self.topics}
+        self.create_timer(TICK, self._tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _open(self, topics, clock):
+        """Check the topics to replay and create their publishers (and /clock's)."""
         names = list(self.reader.topics) if topics is None else [
             t if t.startswith('/') else f'/{t}' for t in topics]
         missing = [t for t in names if t not in self.reader.topics]
@@ -71,12 +87,6 @@ class Player(Node):
             self._pubs[name] = self.create_publisher(message_class(t.type), name,
                                                      publisher_qos(t.qos))
         self.topics = names
-        self.published = {name: 0 for name in names}
-        self.done = False
-        self.error = None
-        self._clock_period = 1.0 / clock_hz
-        self._start()
-        self.create_timer(TICK, self._tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def _start(self):
         self._messages = self.reader.messages(self.topics)
@@ -109,9 +119,8 @@ class Player(Node):
             self._next = next(self._messages, None)
         if self.clock and time.monotonic() - self._last_clock >= self._clock_period:
             self._last_clock = time.monotonic()
-            stamp = now if self._next is not None else max(now, self._t0_log)
             msg = ClockMsg()
-            msg.clock.sec, msg.clock.nanosec = divmod(stamp, 1_000_000_000)
+            msg.clock.sec, msg.clock.nanosec = divmod(now, 1_000_000_000)
             self._clock_pub.publish(msg)
         if self._next is None:
             if self.loop:
@@ -148,7 +157,12 @@ def main(args=None):
         parser.error('--rate must be > 0')
     if opts.clock is not None and not opts.clock > 0.0:
         parser.error('--clock HZ must be > 0')
-    rclpy.init(args=args)
+    with stop_on_signals() as stop:    # Ctrl-C ends the spin loop, never a callback
+        return _play(opts, args, stop)
+
+
+def _play(opts, args, stop):
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     player = None
     try:
         player = Player(opts.bag, rate=opts.rate, loop=opts.loop, topics=opts.topics,
@@ -162,7 +176,7 @@ def main(args=None):
                 if finished[-1] - finished[0] >= 0.5:
                     rclpy.try_shutdown(context=player.context)
         player.create_timer(0.1, stop_when_done, clock=Clock(clock_type=ClockType.STEADY_TIME))
-        spin_until_shutdown(player)
+        spin_until_shutdown(player, stop)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except BagError as exc:

@@ -23,7 +23,7 @@ from mcap.reader import SeekingReader
 from mcap.records import Chunk
 
 from vsd_bag import cdr
-from vsd_bag.schemas import typestore_from_schemas
+from vsd_bag.schemas import normalize_type, typestore_from_schemas
 from vsd_bag.writer import find_mcap, load_qos
 
 MAGIC = b'\x89MCAP0\r\n'
@@ -186,13 +186,26 @@ class BagReader:
 
     # -- generic reading --------------------------------------------------------------------
     def messages(self, topics=None):
-        """Iterate ``(topic, log_time_ns, data)`` in log-time order (all topics if None)."""
+        """Iterate ``(topic, log_time_ns, data)`` in log-time order (all topics if None).
+
+        BagError if a chunk does not decode, or if fewer messages come out than the summary
+        counts (a chunk whose damaged header made it read as empty: no CRC covers that).
+        """
+        expected = (self.message_count if topics is None else
+                    sum(self.topics[t].count for t in set(topics) if t in self.topics))
+        count = 0
         try:
             for _, channel, message in self._reader.iter_messages(
                     topics=list(topics) if topics is not None else None, log_time_order=True):
+                count += 1
                 yield channel.topic, message.log_time, message.data
         except (McapError, ValueError, EOFError, zstandard.ZstdError) as exc:
             self._fail(f'corrupt chunk ({exc})')
+        except MemoryError:   # mcap allocates what a damaged length field claims
+            self._fail('corrupt chunk (a record length beyond any file)')
+        if count < expected:
+            self._fail(f'corrupt: {expected - count} of the {expected} messages the summary counts '
+                       'are not in the chunks')
 
     def decoded(self, topic):
         """Iterate ``(log_time_ns, message)`` of ``topic`` decoded with the bag's schema."""
@@ -205,14 +218,6 @@ class BagReader:
                 self._fail(f'topic {topic}: a message does not decode as {t.type} ({exc})')
 
     # -- fast columnar reading --------------------------------------------------------------
-    def raw(self, topic):
-        """``(log_times ns (N,), list of N data bytes)`` of ``topic`` in log-time order."""
-        times, datas = [], []
-        for _, log_time, data in self.messages([topic]):
-            times.append(log_time)
-            datas.append(data)
-        return np.asarray(times, dtype=np.int64), datas
-
     def columns(self, topic, paths=None, msgtype=None):
         """``(log_times ns, {field path: array})`` of ``topic`` in log-time order.
 
@@ -237,7 +242,7 @@ class BagReader:
         else:
             results, generic = self._columns_fast(topics, wanted)
         for name in generic:
-            results[name] = self._columns_generic(name, topics[name], wanted[name])
+            results[name] = self._columns_generic(name, wanted[name])
         for name, (log_times, cols) in results.items():
             if len(log_times) > 1 and (np.diff(log_times) < 0).any():
                 order = np.argsort(log_times, kind='stable')
@@ -261,7 +266,8 @@ class BagReader:
                     if rows is None:
                         raise cdr.LayoutError('messages of several sizes')
                     if st['layout'] is None:
-                        st['layout'] = cdr.layout(self.typestore, _norm(t.type), rows[0].tobytes())
+                        st['layout'] = cdr.layout(self.typestore, normalize_type(t.type),
+                                                  rows[0].tobytes())
                         numeric = None if wanted[name] is None else [
                             p for p in wanted[name] if p not in st['layout'].strings]
                         st['out'] = st['layout'].allocate(t.count, numeric)
@@ -342,7 +348,7 @@ class BagReader:
         # A copy: a view would keep the map open after close().
         return np.frombuffer(m, _INDEX_ENTRY, count=n, offset=offset + 1 + 8 + 2 + 4).copy()
 
-    def _columns_generic(self, topic, t, paths):
+    def _columns_generic(self, topic, paths):
         times, values = [], {}
         for log_time, msg in self.decoded(topic):
             times.append(log_time)
@@ -388,11 +394,6 @@ def _gather(buf, starts, width):
     windows = np.lib.stride_tricks.as_strided(buf, shape=(max(len(buf) - width + 1, 0), width),
                                               strides=(1, 1), writeable=False)
     return windows[starts]
-
-
-def _norm(msgtype):
-    parts = msgtype.split('/')
-    return f'{parts[0]}/msg/{parts[1]}' if len(parts) == 2 else msgtype
 
 
 def _flatten(msg, prefix=''):

@@ -36,10 +36,11 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
+from rclpy.signals import SignalHandlerOptions
 
 from vsd_bag.schemas import CLOCK, Definitions, UnknownTypeError
-from vsd_bag.writer import (BagWriteError, BagWriter, interrupts_between_writes,
-                            qos_profile, recover)
+from vsd_bag.writer import BagWriteError, BagWriter, qos_profile, recover
+from vsd_core.signals import stop_on_signals
 
 NODE_NAME = 'recorder'
 QUEUE_DEPTH = 1000        # reader history: a lagging recorder loses nothing below this
@@ -200,7 +201,6 @@ class Recorder(Node):
         write = self.bag.write
         unpack = _TIME.unpack_from
         wall = self._wall
-        counter = [0]
 
         def on_message(data):
             if self.error is not None:
@@ -220,10 +220,9 @@ class Recorder(Node):
                     if stamp > 0 and (clock is None or abs(stamp - clock) <= STAMP_TRUST_NS):
                         log = stamp
             try:
-                write(channel, log, data, now, counter[0])
+                write(channel, log, data, now)   # sequence: the channel's count so far
             except BagWriteError as exc:
                 self._fail(exc)
-            counter[0] += 1
         return on_message
 
     def _on_clock_only(self, data):
@@ -320,8 +319,9 @@ class Recorder(Node):
         super().destroy_node()
 
 
-def spin_until_shutdown(node):
-    """Spin ``node`` on an EventsExecutor until SIGINT/SIGTERM shut its context down.
+def spin_until_shutdown(node, stop=None):
+    """Spin ``node`` on an EventsExecutor until ``stop`` (a ``vsd_core.signals.StopRequest``:
+    SIGINT/SIGTERM) is set or its context shuts down, checked between two executor turns.
 
     A loop of ``spin_once`` rather than ``spin()``: with timers, this rclpy's
     ``EventsExecutor.spin()`` busy-loops without running them and ignores shutdown.
@@ -330,7 +330,7 @@ def spin_until_shutdown(node):
     executor.add_node(node)
     gc.freeze()  # set-up objects out of the collector: no long GC pauses while recording
     try:
-        while node.context.ok():
+        while node.context.ok() and not stop:
             executor.spin_once(timeout_sec=0.2)
     finally:
         executor.shutdown(timeout_sec=1.0)
@@ -373,14 +373,14 @@ def main(args=None):
     for path in opts.config:
         if not Path(path).is_file():
             _parser().error(f'--config: no such file: {path}')
-    # Ctrl-C / SIGTERM stop the recording between two writes, never inside one (a torn
-    # chunk would make the whole bag unreadable); rclpy's handlers chain to this one.
-    with interrupts_between_writes():
-        rclpy.init(args=args)
-        return _record(opts)
+    # Ctrl-C / SIGTERM end the spin loop between two callbacks; nothing is raised inside a
+    # write (a torn chunk would make the whole bag unreadable).
+    with stop_on_signals() as stop:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+        return _record(opts, stop)
 
 
-def _record(opts):
+def _record(opts, stop):
     recorder = None
     code = 0
     try:
@@ -388,7 +388,7 @@ def _record(opts):
                             exclude=opts.exclude, config_files=opts.config,
                             chunk_interval=opts.chunk_interval, log_time=opts.log_time,
                             snapshot_parameters=not opts.no_parameters, raise_errors=False)
-        spin_until_shutdown(recorder)
+        spin_until_shutdown(recorder, stop)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except BagWriteError as exc:

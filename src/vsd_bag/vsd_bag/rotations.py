@@ -2,17 +2,14 @@
 
 Order ``[w, x, y, z]`` everywhere (vsd's convention); ``geometry_msgs`` rows ``(x, y, z, w)``
 are converted by :func:`from_xyzw` only. Single-pose conversions go through ``vsd_core``
-(the project's one implementation) when it is installed; the row-wise versions below are
+(the project's one implementation); the row-wise versions below follow its rules and are
 checked against it in the tests.
 """
 
 import numpy as np
 
-try:  # vsd_core is the reference; the analysis still runs without it
-    from vsd_core import euler as _core_euler
-    from vsd_core import quaternion as _core_quaternion
-except ImportError:  # pragma: no cover - vsd_core is an exec_depend
-    _core_euler = _core_quaternion = None
+from vsd_core import euler as _core_euler
+from vsd_core import quaternion as _core_quaternion
 
 
 def from_xyzw(q):
@@ -59,20 +56,28 @@ def angle(q):
 
 
 def to_zxy(q):
-    """Intrinsic ZXY angles ``(a, b, c)`` rad with ``R = Rz(a) Rx(b) Ry(c)``, row-wise (..., 3)."""
+    """Intrinsic ZXY angles ``(a, b, c)`` rad with ``R = Rz(a) Rx(b) Ry(c)``, row-wise (..., 3).
+
+    The rule of :func:`vsd_core.euler.matrix_to_zxy`: ``b`` in [-pi/2, pi/2]; at the
+    singularity ``b = +/-90 deg`` (``cos b`` below its threshold) ``a`` takes the whole
+    rotation about the aligned axes and ``c = 0``.
+    """
     q = np.asarray(q, dtype=float)
     w, x, y, z = np.moveaxis(q, -1, 0)
+    r00 = 1.0 - 2.0 * (y * y + z * z)
     r01 = 2.0 * (x * y - w * z)
+    r10 = 2.0 * (x * y + w * z)
     r11 = 1.0 - 2.0 * (x * x + z * z)
     r21 = 2.0 * (y * z + w * x)
     r20 = 2.0 * (x * z - w * y)
     r22 = 1.0 - 2.0 * (x * x + y * y)
-    return np.stack((np.arctan2(-r01, r11), np.arcsin(np.clip(r21, -1.0, 1.0)),
-                     np.arctan2(-r20, r22)), axis=-1)
+    cb = np.hypot(r20, r22)
+    regular = cb > _core_euler.GIMBAL_COS
+    a = np.where(regular, np.arctan2(-r01, r11), np.arctan2(r10, r00))
+    c = np.where(regular, np.arctan2(-r20, r22), 0.0)
+    return np.stack((a, np.arctan2(r21, cb), c), axis=-1)
 
 
 def zxy_deg_of(q):
-    """ZXY angles in degrees of one quaternion ``[w, x, y, z]`` (via vsd_core if present)."""
-    if _core_euler is not None:
-        return np.degrees(_core_euler.matrix_to_zxy(_core_quaternion.to_matrix(q)))
-    return np.degrees(to_zxy(q))
+    """ZXY angles in degrees of one quaternion ``[w, x, y, z]`` (through vsd_core)."""
+    return np.degrees(_core_euler.matrix_to_zxy(_core_quaternion.to_matrix(q)))

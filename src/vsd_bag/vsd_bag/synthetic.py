@@ -1,7 +1,8 @@
 """Synthetic bags with a known step response, for the tests and the benchmark (ROS-free).
 
-:func:`write_step_bag` writes ``controller/state``, ``joint_states``, ``setpoint`` and
-``sim/status`` at 1 kHz of sim time for two set-point segments after 0.5 s of hold:
+:func:`write_step_bag` writes ``controller/state`` and ``joint_states`` at 1 kHz of sim time,
+``setpoint`` at each new set-point and ``sim/status`` once a second, for two set-point
+segments after 0.5 s of hold:
 
 1. from ZXY (90, -30, 0) deg at (0.25, -0.31, 0.1) m to ZXY (90, 25, 0) deg at
    (0.35, -0.31, 0.3) m (the paper's Fig. 2 move) along the progress ``s(tau)``: a ramp to
@@ -12,6 +13,10 @@
 
 ``E`` decays like ``exp(-tau)`` in each segment with ``D = -dE/dt``; ``energy_bump`` adds a
 rise of that size in segment 1 at tau = 1 s.
+
+``sim/status`` (realtime mode) holds the windows of ``STATUS_RTF`` and
+``STATUS_JITTER_P99``: **real-time factor median 1.0, min 0.98, max 1.02** (the first
+window, start-up, left out), **jitter p99 max 0.12 ms, 2 missed cycles**.
 """
 
 import numpy as np
@@ -19,6 +24,7 @@ import numpy as np
 from vsd_bag import cdr, rotations
 from vsd_bag.schemas import Definitions
 from vsd_bag.writer import BagWriter, qos_profile
+from vsd_core import euler
 
 DT = 0.001                     # s, sample period (1 kHz of sim time)
 HOLD = 0.5                     # s before the first set-point
@@ -32,15 +38,15 @@ SETTLING_1, OVERSHOOT_1 = 1.8, 10.0
 SETTLING_2 = 0.2 * np.log(50.0)
 PEAK_TORQUE = 12.5             # N m, applied at joint 3
 JOINTS = [f'joint{i}' for i in range(1, 8)]
+STATUS_TIMES = (1.0, 2.0, 3.0, 4.0, 5.0)                   # s of sim time
+STATUS_RTF = (0.9, 1.0, 1.02, 0.98, 1.0)                    # real-time factor per window
+STATUS_JITTER_P99 = (60e-6, 80e-6, 120e-6, 70e-6, 90e-6)    # s; p50 = p99 / 4, max = 2 p99
+STATUS_MISSED = (0, 0, 1, 1, 2)                             # cumulative missed cycles
 
 
 def zxy_quaternion(deg):
-    """[w, x, y, z] of intrinsic ZXY angles (deg): R = Rz(a) Rx(b) Ry(c)."""
-    a, b, c = np.radians(deg)
-    qz = np.array([np.cos(a / 2), 0.0, 0.0, np.sin(a / 2)])
-    qx = np.array([np.cos(b / 2), np.sin(b / 2), 0.0, 0.0])
-    qy = np.array([np.cos(c / 2), 0.0, np.sin(c / 2), 0.0])
-    return rotations.multiply(rotations.multiply(qz, qx), qy)
+    """[w, x, y, z] (w >= 0) of intrinsic ZXY angles (deg): R = Rz(a) Rx(b) Ry(c)."""
+    return euler.zxy_to_quaternion(np.radians(deg))
 
 
 def _exp(rotvec):
@@ -154,6 +160,23 @@ def joint_state_rows(template, t, position=None):
     return template.rows(n, **fields), ns
 
 
+def sim_status_bytes(store, i):
+    """Serialized ``vsd_msgs/msg/SimStatus`` number ``i`` (at ``STATUS_TIMES[i]``), as the
+    simulator publishes it in realtime mode; needs SimStatus in the typestore."""
+    T = store.types
+    ns = int(round(STATUS_TIMES[i] * 1e9))
+    p99 = STATUS_JITTER_P99[i]
+    msg = T['vsd_msgs/msg/SimStatus'](
+        header=T['std_msgs/msg/Header'](
+            stamp=T['builtin_interfaces/msg/Time'](sec=ns // 10**9, nanosec=ns % 10**9),
+            frame_id=''),
+        mode='realtime', paused=False, steps=int(round(STATUS_TIMES[i] / DT)),
+        sim_time=STATUS_TIMES[i], real_time_factor=STATUS_RTF[i], period_jitter_p50=p99 / 4,
+        period_jitter_p99=p99, period_jitter_max=2 * p99, missed_cycles=STATUS_MISSED[i],
+        command_timeouts=0, rejected_commands=0, clamped_commands=0)
+    return ns, bytes(store.serialize_cdr(msg, 'vsd_msgs/msg/SimStatus'))
+
+
 def write_step_bag(path, energy_bump=0.0, definitions=None, extra_joint_states=0):
     """Write the synthetic run to the bag directory ``path``; returns the bag path.
 
@@ -165,6 +188,8 @@ def write_step_bag(path, energy_bump=0.0, definitions=None, extra_joint_states=0
         k = int(np.searchsorted(t, HOLD + 1.0))
         energy[k:np.searchsorted(t, SWITCH)] += energy_bump
     js_t, cs_t = templates(definitions)
+    definitions.ensure('vsd_msgs/msg/SimStatus')
+    status_at = {int(round(ts / DT)): i for i, ts in enumerate(STATUS_TIMES)}
     n = len(t)
     fields, ns = _stamp_fields('header.stamp', t)
     xyzw = {'x': 1, 'y': 2, 'z': 3, 'w': 0}
@@ -188,11 +213,14 @@ def write_step_bag(path, energy_bump=0.0, definitions=None, extra_joint_states=0
         c_cs = bag.add_topic('/controller/state', 'vsd_msgs/msg/ControllerState', data_qos)
         c_sp = bag.add_topic('/setpoint', 'geometry_msgs/msg/PoseStamped',
                              [qos_profile(durability='transient_local', depth=1)])
+        c_st = bag.add_topic('/sim/status', 'vsd_msgs/msg/SimStatus', data_qos)
         store = definitions.typestore
         T = store.types
         for k in range(n):
             bag.write(c_js, int(js_ns[k]), js_rows[k].tobytes())
             bag.write(c_cs, int(ns[k]), cs_rows[k].tobytes())
+            if k in status_at:
+                bag.write(c_st, *sim_status_bytes(store, status_at[k]))
             if k == 0 or (active[k] and (x_d[k] != x_d[k - 1]).any()):
                 msg = T['geometry_msgs/msg/PoseStamped'](
                     header=T['std_msgs/msg/Header'](

@@ -11,16 +11,17 @@ The format itself is written by the ``mcap`` library; this module adds crash saf
 - a chunk is closed when it holds ``chunk_interval`` s of log time, is ``chunk_interval`` s
   (wall) old, or reaches ``chunk_size`` bytes;
 - a write error (full disk) raises :class:`BagWriteError` naming the file; what was written
-  before stays readable and :func:`recover` rebuilds the summary and ``metadata.yaml``;
-- under :func:`interrupts_between_writes` (the ``record`` and ``demo`` entry points), Ctrl-C
-  or SIGTERM raises KeyboardInterrupt only between two writes, never inside one.
+  before stays readable and :func:`recover` rebuilds the summary and ``metadata.yaml``.
+
+An exception raised *inside* a write (Python's KeyboardInterrupt at Ctrl-C) would tear the
+chunk in progress: the mcap Writer indexes a message before it writes it. The ``record`` and
+``demo`` entry points therefore take Ctrl-C with :func:`vsd_core.signals.stop_on_signals`.
 """
 
 import contextlib
 import errno
 import os
-import signal
-import threading
+import struct
 import time
 from pathlib import Path
 
@@ -35,59 +36,6 @@ from vsd_bag.schemas import Definitions
 METADATA_VERSION = 9  # rosbag2 metadata.yaml version of Jazzy
 ROS_DISTRO = 'jazzy'
 INFINITE_NS = 9223372036854775807  # RMW_DURATION_INFINITE
-
-
-class _WriteSection(threading.local):
-    """Marks the main thread's bag writes, so that an interrupt can wait for them to end.
-
-    The mcap Writer adds a message's index entry before the message itself, and updates
-    its statistics before the chunk: a KeyboardInterrupt between the two (Python raises it
-    at any bytecode of the main thread) leaves a chunk whose index points past its end, a
-    bag that no reader accepts after ``close()``. Per thread, because Python runs signal
-    handlers in the main thread only: a write in another thread is never interrupted.
-    """
-
-    depth = 0
-    pending = None     # the signal that arrived during a write, raised at its end
-
-    def __enter__(self):
-        self.depth += 1
-
-    def __exit__(self, *exc):
-        self.depth -= 1
-        if self.pending is not None and not self.depth:
-            self.pending = None
-            raise KeyboardInterrupt   # the write it waited for is complete
-
-
-_WRITES = _WriteSection()
-
-
-def _interrupt(signum, frame):
-    if _WRITES.depth:
-        _WRITES.pending = signum
-    else:
-        raise KeyboardInterrupt
-
-
-@contextlib.contextmanager
-def interrupts_between_writes(signals=(signal.SIGINT, signal.SIGTERM)):
-    """Within: ``signals`` raise KeyboardInterrupt in the main thread, but never in the
-    middle of a :class:`BagWriter` call (then at its end). Restores the previous handlers.
-
-    Enter it before ``rclpy.init()``: rclpy's own handler (which shuts the default context
-    down) keeps calling this one after it.
-    """
-    if threading.current_thread() is not threading.main_thread():
-        yield   # handlers can only be set from the main thread, and only it is interrupted
-        return
-    previous = {s: signal.signal(s, _interrupt) for s in signals}
-    try:
-        yield
-    finally:
-        for s, handler in previous.items():
-            signal.signal(s, handler)
-        _WRITES.pending = None
 
 
 class BagWriteError(OSError):
@@ -213,8 +161,7 @@ class BagWriter:
         if self.failed is not None:
             raise self.failed
         try:
-            with _WRITES:
-                return fn(*args, **kwargs)
+            return fn(*args, **kwargs)
         except BagWriteError as exc:
             self.failed = exc
             raise
@@ -243,12 +190,16 @@ class BagWriter:
         self.counts[channel_id] = 0
         return channel_id
 
-    def write(self, channel_id, log_time, data, publish_time=None, sequence=0):
-        """Append one serialized message; times in ns (log time = sim time, see README)."""
-        with _WRITES:   # the counts below and the mcap statistics stay equal
-            self._write(channel_id, log_time, data, publish_time, sequence)
+    def write(self, channel_id, log_time, data, publish_time=None, sequence=None):
+        """Append one serialized message; times in ns (log time = sim time, see README).
+
+        ``sequence``: the MCAP sequence number, by default the channel's message count.
+        """
+        self._guard(self._write, channel_id, log_time, data, publish_time, sequence)
 
     def _write(self, channel_id, log_time, data, publish_time, sequence):
+        if sequence is None:
+            sequence = self.counts[channel_id]
         if self._chunk_first_ns is None:
             self._chunk_first_ns = log_time
             self._chunk_opened_wall = time.monotonic()
@@ -258,9 +209,9 @@ class BagWriter:
             self._chunk_first_ns = log_time
             self._chunk_opened_wall = time.monotonic()
         before = self._stream.position
-        self._guard(self._writer.add_message, channel_id=channel_id, log_time=log_time, data=data,
-                    publish_time=log_time if publish_time is None else publish_time,
-                    sequence=sequence & 0xFFFFFFFF)
+        self._writer.add_message(channel_id=channel_id, log_time=log_time, data=data,
+                                 publish_time=log_time if publish_time is None else publish_time,
+                                 sequence=sequence & 0xFFFFFFFF)
         if self._stream.position != before:  # the Writer closed a full chunk
             self._chunk_first_ns = None
         self.counts[channel_id] += 1
@@ -284,11 +235,14 @@ class BagWriter:
         """An MCAP metadata record: ``name`` and a ``{str: str}`` map (e.g. parameters)."""
         self._guard(self._writer.add_metadata, name, {str(k): str(v) for k, v in data.items()})
 
-    def add_attachment(self, name, data, media_type='application/yaml', log_time=0):
-        """An MCAP attachment (e.g. a config file); ``log_time`` in ns."""
-        now = time.time_ns()
-        self._guard(self._writer.add_attachment, create_time=now, log_time=log_time, name=name,
-                    media_type=media_type, data=bytes(data))
+    def add_attachment(self, name, data, media_type='application/yaml', log_time=0,
+                       create_time=None):
+        """An MCAP attachment (e.g. a config file); ``log_time`` and ``create_time`` (default:
+        now) in ns."""
+        if create_time is None:
+            create_time = time.time_ns()
+        self._guard(self._writer.add_attachment, create_time=create_time, log_time=log_time,
+                    name=name, media_type=media_type, data=bytes(data))
 
     def bag_metadata(self):
         """The ``rosbag2_bagfile_information`` mapping of the bag as written so far."""
@@ -299,10 +253,6 @@ class BagWriter:
 
     def close(self):
         """Write the summary, the ``rosbag2`` metadata record and ``metadata.yaml``."""
-        with _WRITES:   # an interrupt now would leave a summary without metadata.yaml
-            self._close()
-
-    def _close(self):
         if self.closed:
             return
         self.closed = True
@@ -399,43 +349,15 @@ def recover(bag, chunk_size=1 << 20):
     """Rebuild the summary and ``metadata.yaml`` of a bag whose recorder was killed.
 
     Reads every complete record of the MCAP file in order, stops at the first torn or
-    corrupt one, writes the messages into a fresh file with the same schemas, channels,
-    metadata and attachments, and replaces the old file. Returns a :class:`RecoverReport`.
+    corrupt one, and streams the messages into a fresh file with the same schemas, channels,
+    metadata and attachments (these two at the end), which then replaces the old file.
+    Returns a :class:`RecoverReport`.
     """
     bag = Path(bag)
     src = find_mcap(bag)
     if src is None:
         raise BagWriteError(errno.ENOENT, f'{bag}: no .mcap file to recover')
     bag_dir = src.parent
-    schemas, channels, counts = {}, {}, {}
-    metadata, attachments, messages = [], [], []
-    complete, reason, cut_at = False, '', 0
-    with open(src, 'rb') as f:
-        reader = StreamReader(f, validate_crcs=True)
-        try:
-            for record in reader.records:
-                if isinstance(record, Schema):
-                    schemas[record.id] = record
-                elif isinstance(record, Channel):
-                    channels[record.id] = record
-                elif isinstance(record, Message):
-                    if record.channel_id in channels:
-                        messages.append(record)
-                elif isinstance(record, Metadata):
-                    if record.name != 'rosbag2':
-                        metadata.append(record)
-                elif isinstance(record, Attachment):
-                    attachments.append(record)
-                elif isinstance(record, (DataEnd, Footer)):
-                    complete = True
-                    break
-                cut_at = f.tell()
-        except (McapError, ValueError, EOFError, OSError) as exc:
-            reason = str(exc) or type(exc).__name__
-    if not complete and not reason:
-        reason = 'end of file inside the data section'
-    if cut_at == 0 and not schemas and not messages:
-        raise BagWriteError(errno.EINVAL, f'{src}: not an MCAP file or nothing readable ({reason})')
     target = src
     tmp_dir = bag_dir / '.recovering'
     if tmp_dir.exists():
@@ -445,29 +367,61 @@ def recover(bag, chunk_size=1 << 20):
     out = BagWriter(tmp_dir, chunk_size=chunk_size, chunk_interval=1e9, file_name=target.name,
                     library='vsd_bag recover')
     try:
-        ids = {}
-        for cid, ch in channels.items():
-            schema = schemas.get(ch.schema_id)
-            if schema is None:
-                continue
-            ids[cid] = out.add_topic(ch.topic, schema.name,
-                                     load_qos(ch.metadata.get('offered_qos_profiles', '')),
-                                     type_hash=ch.metadata.get('topic_type_hash', ''),
-                                     definition=schema.data.decode())
-        for m in messages:
-            if m.channel_id in ids:
-                out.write(ids[m.channel_id], m.log_time, m.data, m.publish_time, m.sequence)
-                counts[m.channel_id] = counts.get(m.channel_id, 0) + 1
+        schemas, ids = {}, {}   # schema id -> Schema; channel id -> channel id in ``out``
+        metadata, attachments = [], []
+        complete, reason, cut_at = False, '', 0
+        with open(src, 'rb') as f:
+            records = iter(StreamReader(f, validate_crcs=True).records)
+            while True:
+                try:   # only the reading: a write error of ``out`` is no reason to stop here
+                    record = next(records, None)
+                except (McapError, ValueError, EOFError, OSError, struct.error) as exc:
+                    reason = str(exc) or type(exc).__name__
+                    break
+                if record is None:
+                    break
+                if isinstance(record, Schema):
+                    schemas[record.id] = record
+                elif isinstance(record, Channel):
+                    # MCAP puts a channel's schema before it, and the channel before its messages.
+                    schema = schemas.get(record.schema_id)
+                    if schema is not None:
+                        ids[record.id] = out.add_topic(
+                            record.topic, schema.name,
+                            load_qos(record.metadata.get('offered_qos_profiles', '')),
+                            type_hash=record.metadata.get('topic_type_hash', ''),
+                            definition=schema.data.decode())
+                elif isinstance(record, Message):
+                    if record.channel_id in ids:
+                        out.write(ids[record.channel_id], record.log_time, record.data,
+                                  record.publish_time, record.sequence)
+                elif isinstance(record, Metadata):
+                    if record.name != 'rosbag2':
+                        metadata.append(record)
+                elif isinstance(record, Attachment):
+                    attachments.append(record)
+                elif isinstance(record, (DataEnd, Footer)):
+                    complete = True
+                    break
+                cut_at = f.tell()
+        if not complete and not reason:
+            reason = 'end of file inside the data section'
+        if cut_at == 0 and not schemas and not any(out.counts.values()):
+            raise BagWriteError(errno.EINVAL,
+                                f'{src}: not an MCAP file or nothing readable ({reason})')
         for md in metadata:
             out.add_metadata(md.name, md.metadata)
         for a in attachments:
-            out._guard(out._writer.add_attachment, create_time=a.create_time,
-                       log_time=a.log_time, name=a.name, media_type=a.media_type, data=a.data)
+            out.add_attachment(a.name, a.data, a.media_type, a.log_time, a.create_time)
         out.close()
     except BaseException:
         out._stream.close()
+        with contextlib.suppress(OSError):   # nothing to keep of an unfinished copy
+            for p in tmp_dir.iterdir():
+                p.unlink()
+            tmp_dir.rmdir()
         raise
     os.replace(out.mcap_path, target)
     os.replace(tmp_dir / 'metadata.yaml', bag_dir / 'metadata.yaml')
     tmp_dir.rmdir()
-    return RecoverReport(target, sum(counts.values()), len(ids), complete, cut_at, reason)
+    return RecoverReport(target, sum(out.counts.values()), len(ids), complete, cut_at, reason)

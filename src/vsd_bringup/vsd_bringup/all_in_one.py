@@ -9,9 +9,11 @@ import argparse
 import sys
 
 import rclpy
+from rclpy.signals import SignalHandlerOptions
 
 from vsd_bringup.system import EXECUTORS, System
 from vsd_controller.spin import START_ERRORS, ROS_EPILOG, parse_node_args, rcl_reason, spin_forever
+from vsd_core.signals import stop_on_signals
 
 
 def main(argv=None):
@@ -20,16 +22,17 @@ def main(argv=None):
                                  epilog=ROS_EPILOG)
     ap.add_argument('--executor', choices=EXECUTORS, default='events')
     args = parse_node_args(ap, argv)
-    try:
-        rclpy.init(args=argv)
-        system = System(context=rclpy.get_default_context(), executor=args.executor)
-    except START_ERRORS as e:
-        rclpy.logging.get_logger('all_in_one').fatal(f'cannot start: {rcl_reason(e)}')
+    with stop_on_signals() as stop:    # Ctrl-C ends the spin loop, never a callback
+        try:
+            rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+            system = System(context=rclpy.get_default_context(), executor=args.executor)
+        except START_ERRORS as e:
+            rclpy.logging.get_logger('all_in_one').fatal(f'cannot start: {rcl_reason(e)}')
+            rclpy.try_shutdown()
+            return 2
+        spin_forever(system.executor, stop=stop)
+        system.close()
         rclpy.try_shutdown()
-        return 2
-    spin_forever(system.executor)
-    system.close()
-    rclpy.try_shutdown()
     return 0
 
 

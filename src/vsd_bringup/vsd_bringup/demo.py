@@ -28,9 +28,9 @@ from rclpy.parameter import Parameter
 from vsd_bag import analyze
 from vsd_bag.reader import BagReader
 from vsd_bag.record import Recorder, default_bag_dir
-from vsd_bag.writer import interrupts_between_writes
 from vsd_bringup.system import System
 from vsd_core.arm import default_config_dir
+from vsd_core.signals import stop_on_signals
 
 # Topics the recorder must have subscribed before the sim is let go, so nothing is missed.
 RECORDED = ('/clock', '/joint_states', '/effort_command', '/controller/state', '/setpoint',
@@ -78,11 +78,12 @@ class Progress:
 
 
 def record_run(run, bag_dir, config_dir=None, duration=None, context=None, progress=True,
-               published=None):
+               published=None, stop=None):
     """Run one scenario through the nodes with the recorder; return (bag path, wall s).
 
     `published`, if a dict, receives what the nodes published of the 1 kHz topics (topic ->
-    count), for checking the bag against.
+    count), for checking the bag against. `stop` (see `System`): when it turns true the run
+    ends with KeyboardInterrupt and the bag is closed complete.
     """
     config_dir = Path(config_dir or default_config_dir())
     duration = float(duration if duration is not None else run['duration'])
@@ -96,11 +97,11 @@ def record_run(run, bag_dir, config_dir=None, duration=None, context=None, progr
         rclpy.init(context=context)
     overrides = _parameters(run['overrides'])
     overrides.setdefault('sim', []).append(Parameter('start_paused', value=True))
-    recorder = None
+    recorder = system = None
     try:
         recorder = Recorder(output=bag, config_files=files, context=context)
         system = System(param_files=files, overrides=overrides, context=context,
-                        extra_nodes=[recorder])
+                        extra_nodes=[recorder], stop=stop)
         ready = system.spin_until(lambda: (recorder.discover() or True)
                                   and all(t in recorder.bag.topics for t in RECORDED), 30.0)
         if not ready:
@@ -120,15 +121,15 @@ def record_run(run, bag_dir, config_dir=None, duration=None, context=None, progr
         sim, ctl = system.sim.stats, system.controller.counts
         system.spin_until(lambda: recorder.counts.get('/joint_states', 0) >= sim['published_states'] - before
                           and recorder.counts.get('/controller/state', 0) >= ctl['answered'], 10.0)
-        recorder.close()
         if published is not None:
             answered = system.controller.counts['answered']
             published.update({'/joint_states': system.sim.stats['published_states'] - before,
                               '/effort_command': answered, '/controller/state': answered})
-        system.close()
     finally:
         if recorder is not None:
-            recorder.close()
+            recorder.close()     # the bag first, complete, then the nodes
+        if system is not None:
+            system.close()
         if own:
             rclpy.try_shutdown(context=context)
     return bag, wall
@@ -154,10 +155,6 @@ def _max_rise(values, slices):
 def _jump(v, slices):
     """Largest change from one sample to the next of a vector signal (N, 3), within segments."""
     return max(float(np.max(np.linalg.norm(np.diff(v[s], axis=0), axis=1))) for s in slices)
-
-
-def _vec(cols, name):
-    return np.stack([cols[f'{name}.{c}'] for c in 'xyz'], axis=1).astype(float)
 
 
 def evaluate(runs):
@@ -219,8 +216,8 @@ def evaluate(runs):
             if i >= 2:
                 worse.append(fe['orientation_deg'] > max(10 * fq['orientation_deg'], 1.0)
                              or fe['position_m'] > max(10 * fq['position_m'], 1e-2))
-        jump_q = _jump(_vec(cq, 'e_o'), sq)
-        jump_e = _jump(_vec(ce, 'e_phi'), se)
+        jump_q = _jump(analyze.vec(cq, 'e_o'), sq)
+        jump_e = _jump(analyze.vec(ce, 'e_phi'), se)
         rows.append(f'largest step-to-step change: Euler error e_phi {jump_e:.3f} rad, quaternion e_o {jump_q:.2e}')
         ok = any(worse) and all(s['final_error']['orientation_deg'] < 0.1 for s in q.segments)
         claims.append({
@@ -250,7 +247,8 @@ def evaluate(runs):
         rise_paper = _max_rise(paper, sl)
         drift = max(abs(s['energy']['integral_D_dt_J'] - s['energy']['drop_J']) /
                     max(abs(s['energy']['drop_J']), 1e-12) for s in r.segments)
-        rows.append(f'{name}: largest rise of E per step {rise:.2e} J (corrected 2 ko (1 - eta~^2)); '
+        own = '2 ko (1 - eta~^2)' if r.mode == 'quaternion' else '1/2 ko |e_phi|^2'
+        rows.append(f'{name}: largest rise of E per step {rise:.2e} J (its potential {own}); '
                     f'with the printed 1/2 ko (1 - eta~^2): {rise_paper:.2e} J; '
                     f'‖∫D dt − drop of E‖ / drop <= {drift:.1e}')
         if r.mode == 'quaternion':
@@ -264,7 +262,8 @@ def evaluate(runs):
         'verdict': (f'reproduced for all {quaternion_runs} quaternion runs with the corrected potential '
                     f'2 ko (1 - eta~^2); with the printed 1/2 ko (1 - eta~^2) E rises in {paper_rises} of '
                     f'them, so Eq. (28) as printed is not a Lyapunov function of Eq. (22). The Euler run '
-                    f'is outside the claim (its torque is not the gradient of this potential).'
+                    f'is outside the claim (its E has its own potential 1/2 ko |e_phi|^2, and it '
+                    f'saturates).'
                     if ok else 'not reproduced'),
     })
     return claims
@@ -351,10 +350,12 @@ def main(argv=None):
     t_start = time.monotonic()
     print(f'demo: {len(plan)} runs into {out}', file=sys.stderr)
     try:
-        # Ctrl-C stops the demo between two bag writes: the run's bag is closed complete.
-        with interrupts_between_writes():
+        # Ctrl-C ends the run between two executor turns: the run's bag is closed complete.
+        with stop_on_signals() as stop:
             for r in plan:
-                bag, wall = record_run(r, out, config_dir, args.duration)
+                bag, wall = record_run(r, out, config_dir, args.duration, stop=stop)
+                if stop:
+                    raise KeyboardInterrupt('stop requested')
                 run = analyze.Run(bag, label=r['name']).analyse()
                 analyze.write_report([run], bag / 'report', make_figures=not args.no_figures)
                 results[r['name']] = {'run': run, 'wall': wall, 'what': r['what'],

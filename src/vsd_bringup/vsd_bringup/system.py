@@ -34,10 +34,16 @@ def make_executor(kind, context):
 
 
 class System:
-    """sim + controller + goal (+ any extra nodes) in one executor."""
+    """sim + controller + goal (+ any extra nodes) in one executor.
+
+    `stop`: anything that turns true when the run must end (a `vsd_core.signals.StopRequest`
+    after Ctrl-C); `spin_until` and `run_until` then raise KeyboardInterrupt between two
+    executor turns, never inside a callback.
+    """
 
     def __init__(self, param_files=(), overrides=None, context=None, executor='events',
-                 extra_nodes=()):
+                 extra_nodes=(), stop=None):
+        self.stop = stop
         self.context = context
         self._own_context = context is None
         if self._own_context:
@@ -73,8 +79,13 @@ class System:
         while not condition():
             if time.monotonic() > deadline:
                 return condition()
-            self.executor.spin_once(timeout_sec=0.05)
+            self._spin_once()
         return True
+
+    def _spin_once(self):
+        if self.stop:
+            raise KeyboardInterrupt('stop requested')
+        self.executor.spin_once(timeout_sec=0.05)
 
     def run_until(self, t_end, timeout=600.0, progress=None):
         """Spin until sim time reaches `t_end` s; raise TimeoutError after `timeout` s wall.
@@ -90,7 +101,7 @@ class System:
             if progress is not None and now >= next_report:
                 progress(self.sim.physics.time)
                 next_report = now + 0.5
-            self.executor.spin_once(timeout_sec=0.05)
+            self._spin_once()
         if progress is not None:
             progress(self.sim.physics.time)
 

@@ -65,6 +65,20 @@ def test_fig2_dissipation_integral_matches_the_energy_drop(fig2):
     assert integral == pytest.approx(drop, rel=1e-3)
 
 
+def test_euler_baseline_energy_uses_its_own_potential(desc):
+    """On the Fig. 2 move (pitch far from 90 deg, no saturation) the Euler baseline's
+    published E = K + 1/2 kp |e_p|^2 + 1/2 ko |e_phi|^2 never rises and its drop equals the
+    integral of its published D (co |phidot|^2 in place of co |w|^2); with the quaternion
+    potential in E the two differ by 5 %."""
+    law = VsdLaw(ArmModel(desc), options=LawOptions(orientation_error="euler_zyx"))
+    run = runner.run([TARGET], 1.5, law=law, start_pose=(START.x_d, START.xi_d))
+    assert not run.saturated.any()
+    assert np.max(np.diff(run.E)) <= 1e-9 * run.E[0]
+    drop = run.E[0] - run.E[-1]
+    integral = np.sum(0.5 * (run.D[1:] + run.D[:-1])) * run.dt
+    assert drop > 1.0 and integral == pytest.approx(drop, rel=1e-3)
+
+
 def test_runner_equals_a_hand_written_loop_bit_for_bit(desc):
     law = VsdLaw(ArmModel(desc))
     result = runner.run([TARGET], 0.2, law=law, q0=desc.home)

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from vsd_core import arm, euler, quaternion
+from vsd_core import arm, dh, euler, quaternion
 from vsd_core.kinematics import ArmModel
 from vsd_controller.law import (
     ILL_CONDITIONED, Gains, LawOptions, VsdLaw, config_from_parameters, load_config)
@@ -43,16 +43,35 @@ def test_at_the_setpoint_at_rest_the_torque_is_exactly_gravity(law, desc):
         assert out.E == 0.0 and out.D == 0.0 and np.all(out.e_o == 0.0)
 
 
-def test_torque_is_the_sum_of_its_terms_eq22(law):
+def _vee_sym(M):
+    """vee((M - M^T) / 2): for a rotation R~ of angle theta~ about u~, sin(theta~) u~."""
+    return 0.5 * np.array([M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1]])
+
+
+def test_torque_terms_match_eq22_built_from_the_dh_oracle(law, desc):
+    """Each term of Eq. (22) at qdot != 0 against numpy DH kinematics (not MuJoCo) and
+    e_o = R_d vee(skew(R_d^T R)) (not the quaternion code); unsaturated, tau is their sum."""
     rng = np.random.default_rng(2)
+    g = law.gains
+    unsaturated = 0
     for _ in range(50):
         q, qdot = rng.uniform(-2.5, 2.5, 7), rng.normal(size=7)
-        out = law.compute(q, qdot, *_random_setpoint(rng))
-        total = out.tau_position + out.tau_orientation + out.tau_damping + out.tau_gravity + out.tau_posture
-        if not out.saturated:
-            np.testing.assert_allclose(out.tau, total, atol=1e-12)
+        x_d, xi_d = _random_setpoint(rng)
+        out = law.compute(q, qdot, x_d, xi_d)
+        x, R = dh.forward(desc.dh, q)
+        J = dh.jacobian(desc.dh, q)
+        Jp, Jo = J[:3], J[3:]
+        R_d = quaternion.to_matrix(xi_d)
+        e_o = R_d @ _vee_sym(R_d.T @ R)                  # Eq. (14) in the base frame
+        np.testing.assert_allclose(out.tau_position, -Jp.T @ (g.cp * Jp @ qdot + g.kp * (x - x_d)), atol=1e-8)
+        np.testing.assert_allclose(out.tau_orientation, -Jo.T @ (g.co * Jo @ qdot + g.ko * e_o), atol=1e-8)
         np.testing.assert_allclose(out.tau_damping, -0.5 * qdot)
         assert np.all(out.tau_posture == 0.0)
+        total = out.tau_position + out.tau_orientation + out.tau_damping + out.tau_gravity + out.tau_posture
+        if not out.saturated:
+            unsaturated += 1
+            np.testing.assert_allclose(out.tau, total, atol=1e-12)
+    assert unsaturated >= 40
 
 
 def _potential(law, q, x_d, xi_d):
@@ -89,7 +108,7 @@ def test_spring_torques_are_minus_the_gradient_of_their_potentials(law):
     assert wrong_frame_misses >= 25
 
 
-def test_outputs_and_energy_terms(law):
+def test_outputs_and_energy_terms(law, desc):
     rng = np.random.default_rng(4)
     g = law.gains
     for _ in range(20):
@@ -97,14 +116,21 @@ def test_outputs_and_energy_terms(law):
         x_d, xi_d = _random_setpoint(rng)
         out = law.compute(q, qdot, x_d, xi_d)
         law.arm.update(q)
-        np.testing.assert_allclose(out.e_p, law.arm.x - x_d)
-        np.testing.assert_allclose(out.xdot, law.arm.Jp @ qdot)
-        np.testing.assert_allclose(out.w, law.arm.Jo @ qdot)
+        x, R = dh.forward(desc.dh, q)                    # the numpy DH oracle, not MuJoCo
+        J = dh.jacobian(desc.dh, q)
+        np.testing.assert_allclose(out.e_p, x - x_d, atol=1e-12)
+        np.testing.assert_allclose(out.xdot, J[:3] @ qdot, atol=1e-9)
+        np.testing.assert_allclose(out.w, J[3:] @ qdot, atol=1e-9)
         xi_t = quaternion.error(xi_d, out.xi)
         assert out.eta_tilde == pytest.approx(xi_t[0]) and np.allclose(out.eps_tilde, xi_t[1:])
         np.testing.assert_allclose(np.linalg.norm(out.e_o), math.sin(out.theta_tilde), atol=1e-12)
+        R_t = quaternion.to_matrix(xi_d).T @ R           # theta~ from the matrices: acos((tr - 1) / 2)
+        theta = math.acos(max(-1.0, min(1.0, (np.trace(R_t) - 1.0) / 2.0)))
+        assert out.theta_tilde == pytest.approx(theta, abs=1e-7)
         assert out.kinetic == pytest.approx(0.5 * qdot @ law.arm.H @ qdot)
         assert out.position_potential == pytest.approx(0.5 * g.kp * out.e_p @ out.e_p)
+        # 2 ko (1 - eta~^2) = 2 ko sin^2(theta~ / 2), the spring of ko e_o (DESIGN §1)
+        assert out.orientation_potential == pytest.approx(2.0 * g.ko * math.sin(theta / 2.0) ** 2, abs=1e-9)
         assert out.orientation_potential == pytest.approx(4.0 * out.orientation_potential_paper)
         assert out.E == pytest.approx(out.kinetic + out.position_potential + out.orientation_potential)
         assert out.D == pytest.approx(qdot @ (0.5 * qdot) + g.cp * out.xdot @ out.xdot + g.co * out.w @ out.w)
@@ -261,9 +287,9 @@ def test_config_from_node_keyed_yaml(tmp_path):
         config_from_parameters({"ko": -3.0})
 
 
-def test_production_yaml_loads_if_present():
-    path = arm.default_config_dir() / "vsd.yaml"
-    if not path.is_file():
-        pytest.skip("config/vsd.yaml not written yet")
-    gains, options = load_config(path)
-    assert isinstance(gains, Gains) and isinstance(options, LawOptions)
+def test_production_yaml_states_the_defaults():
+    """config/vsd.yaml only states the law's defaults (README: "the YAML files only state
+    them"), the effort limits being the arm description's."""
+    gains, options = load_config(arm.default_config_dir() / "vsd.yaml")
+    assert gains == Gains()
+    assert options == LawOptions(effort_limits=arm.load_description().effort_limit)

@@ -30,7 +30,7 @@ from vsd_msgs.msg import ControllerState, EffortCommand
 
 from vsd_controller.spin import run_node
 from vsd_core import params, quaternion, wire
-from vsd_core.arm import BASE_FRAME, JOINT_NAMES, load_description
+from vsd_core.arm import BASE_FRAME, JOINT_NAMES, JointOrder, load_description
 from vsd_core.throttle import LogThrottle
 from vsd_core.kinematics import ArmModel
 from vsd_controller.law import VsdLaw, config_from_parameters
@@ -42,7 +42,7 @@ SETPOINT_QOS = QoSProfile(depth=2, reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
-ARM_DESCRIPTION = 'Path of the arm description YAML; empty = the installed config/arm.yaml.'
+ARM_SPEC = params.ParamSpec('arm_description', '', 'Path of the arm description YAML; empty = the installed config/arm.yaml.', read_only=True)
 
 
 def _positive(name, default, unit, what):
@@ -53,7 +53,7 @@ def make_specs(desc):
     """The controller's parameter table; defaults from the arm description where it has them."""
     n = len(JOINT_NAMES)
     return [
-        params.ParamSpec('arm_description', '', ARM_DESCRIPTION, read_only=True),
+        ARM_SPEC,    # declared first, on its own: the defaults below depend on it
         _positive('kp', 400.0, 'N/m', 'Position stiffness k_p of Eq. (22)'),
         _positive('cp', 40.0, 'N s/m', 'Position damping c_p of Eq. (22)'),
         _positive('ko', 40.0, 'N m', 'Orientation stiffness k_o of Eq. (22)'),
@@ -76,18 +76,16 @@ class ControllerNode(Node):
     def __init__(self, **kwargs):
         super().__init__('controller', **kwargs)
         # The description is read first: the table's effort-limit defaults come from it.
-        arm_spec = params.ParamSpec('arm_description', '', ARM_DESCRIPTION, read_only=True)
-        path = params.declare(self, [arm_spec])['arm_description']
+        path = params.declare(self, [ARM_SPEC])['arm_description']
         desc = load_description(path or None)
         self.specs = make_specs(desc)
-        self.p = params.declare(self, self.specs[1:])
+        self.p = params.declare(self, [s for s in self.specs if s is not ARM_SPEC])
         self.p['arm_description'] = path
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.model = ArmModel(desc)
         self.law = self._make_law(self.p)
 
-        self._index = None            # state name order -> JOINT_NAMES order, cached per names
-        self._index_names = None
+        self._order = JointOrder()    # state name order -> JOINT_NAMES order
         self._last_ns = -1            # stamp of the last answered state
         self._active = None           # (x_d (3,), xi_d (4,)) or None while holding
         self._holding = None          # the pose found at start-up
@@ -174,18 +172,14 @@ class ControllerNode(Node):
             else:
                 kind = 'duplicate' if ns == self._last_ns else 'out-of-order'
                 raise ValueError(f'{kind} stamp t = {ns * 1e-9:.6f} s (last answered {self._last_ns * 1e-9:.6f} s)')
-        names = msg.name
-        if names != self._index_names:
-            if len(names) != len(JOINT_NAMES) or set(names) != set(JOINT_NAMES):
-                raise ValueError(f'joint names {list(names)} are not {list(JOINT_NAMES)}')
-            order = {n: i for i, n in enumerate(names)}
-            self._index = np.array([order[n] for n in JOINT_NAMES])
-            self._index_names = list(names)
+        index = self._order.index(msg.name)
         if len(msg.position) != len(JOINT_NAMES) or len(msg.velocity) != len(JOINT_NAMES):
             raise ValueError(f'expected {len(JOINT_NAMES)} positions and velocities, got '
                              f'{len(msg.position)} and {len(msg.velocity)}')
-        q = np.asarray(msg.position, dtype=float)[self._index]
-        qdot = np.asarray(msg.velocity, dtype=float)[self._index]
+        q = np.asarray(msg.position, dtype=float)
+        qdot = np.asarray(msg.velocity, dtype=float)
+        if index is not None:
+            q, qdot = q[index], qdot[index]
         if not (np.isfinite(q).all() and np.isfinite(qdot).all()):   # methods: 1 kHz path
             raise ValueError('non-finite position or velocity')
         return ns, q, qdot

@@ -17,7 +17,6 @@ import math
 import time
 
 import numpy as np
-import rclpy
 from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
@@ -28,7 +27,7 @@ from vsd_msgs.msg import GoalStatus
 
 from vsd_controller.spin import run_node
 from vsd_core import euler, params, quaternion, wire
-from vsd_core.arm import BASE_FRAME, JOINT_NAMES, load_description, reach
+from vsd_core.arm import BASE_FRAME, JOINT_NAMES, JointOrder, load_description, reach
 from vsd_core.kinematics import ArmModel
 from vsd_core.throttle import LogThrottle
 
@@ -40,7 +39,8 @@ STATE_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 SPECS = [
     params.ParamSpec('arm_description', '', 'Path of the arm description YAML (for the reach check); empty = the installed config/arm.yaml.', read_only=True),
     params.ParamSpec('world_frame', 'world', 'A second accepted goal frame, related to base_link by world_to_base.'),
-    params.ParamSpec('world_to_base', [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0], 'Pose of base_link in world_frame: x, y, z (m), qx, qy, qz, qw.', length=(7,)),
+    params.ParamSpec('world_to_base', [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0], 'Pose of base_link in world_frame: x, y, z (m), qx, qy, qz, qw.', length=(7,),
+                     check=lambda v: None if math.hypot(*v[3:]) > 1e-9 else 'its quaternion qx, qy, qz, qw is zero'),
     params.ParamSpec('position_tolerance', 1e-3, 'Reached when |x - x_d| stays below this, m.', low=0.0, low_exclusive=True),
     params.ParamSpec('orientation_tolerance', math.radians(0.1), 'Reached when the angle of R_d^T R stays below this, rad.', low=0.0, low_exclusive=True),
     params.ParamSpec('settle_time', 0.5, 'Sim time both errors must stay within tolerance before the goal counts as reached, s.', low=0.0),
@@ -75,7 +75,9 @@ class GoalNode(Node):
         desc = load_description(self.p['arm_description'] or None)
         self._reach = reach(desc)
         self._model = ArmModel(desc)    # forward kinematics of the measured state
-        self._setpoint_R = None
+        self._order = JointOrder()      # state name order -> JOINT_NAMES order
+        self._world = self._world_transform(self.p)
+        self._xi_d = None               # the active set-point's quaternion [w, x, y, z]
         self._setpoint_t = 0.0         # sim time the set-point becomes active, s
         self._setpoint = None          # the last accepted PoseStamped (base_link)
         self._goal_id = 0
@@ -120,9 +122,7 @@ class GoalNode(Node):
         if frame == BASE_FRAME:
             pass
         elif frame == self.p['world_frame'] and frame:
-            t = np.asarray(self.p['world_to_base'][:3])
-            xi_wb = quaternion.normalize(quaternion.from_xyzw(self.p['world_to_base'][3:]))
-            R_wb = quaternion.to_matrix(xi_wb)
+            t, xi_wb, R_wb = self._world
             x = R_wb.T @ (x - t)                                  # world -> base_link
             xi = quaternion.multiply(quaternion.conjugate(xi_wb), xi)
         elif not frame:
@@ -132,6 +132,12 @@ class GoalNode(Node):
         if not self._reach.contains(x, margin=self.p['reach_margin']):
             raise GoalRejected('reach', f'position {np.round(x, 4).tolist()} m is outside the reach of the arm')
         return x, xi, warning
+
+    @staticmethod
+    def _world_transform(p):
+        """(t (3,) m, xi_wb, R_wb) of base_link in the world frame, from `world_to_base`."""
+        xi_wb = quaternion.normalize(quaternion.from_xyzw(p['world_to_base'][3:]))
+        return np.asarray(p['world_to_base'][:3]), xi_wb, quaternion.to_matrix(xi_wb)
 
     def submit(self, msg, activation_time=None, source='goal_pose'):
         """Validate and, if good, publish `msg` as the set-point; return True if accepted."""
@@ -161,7 +167,7 @@ class GoalNode(Node):
         o = sp.pose.orientation
         o.x, o.y, o.z, o.w = (float(v) for v in quaternion.to_xyzw(xi))
         self._setpoint = sp
-        self._setpoint_R = quaternion.to_matrix(xi)
+        self._xi_d = xi
         self._setpoint_t = t
         self._goal_id += 1
         self.counts['accepted'] += 1
@@ -237,15 +243,21 @@ class GoalNode(Node):
         self._play_sequence(t)
         if self._setpoint is None or t < self._setpoint_t:
             return      # nothing to judge yet, or a timed set-point before its switch time
-        if list(msg.name) != list(JOINT_NAMES) or len(msg.position) != len(JOINT_NAMES):
+        try:
+            index = self._order.index(msg.name)
+        except ValueError:
             return      # malformed states are the controller's to reject; no status from them
+        if len(msg.position) != len(JOINT_NAMES):
+            return
         q = np.asarray(msg.position, dtype=float)
-        if not np.all(np.isfinite(q)):
+        if index is not None:
+            q = q[index]
+        if not np.isfinite(q).all():
             return
         x, R = self._model.forward(q)
         sp = self._setpoint.pose.position
         pos_err = math.dist(x, (sp.x, sp.y, sp.z))
-        ori_err = math.acos(max(-1.0, min(1.0, (float(np.sum(self._setpoint_R * R)) - 1.0) / 2.0)))
+        ori_err = quaternion.angle(quaternion.error(self._xi_d, quaternion.from_matrix(R)))  # theta~, Eq. (2)
         self._status.position_error, self._status.orientation_error = pos_err, ori_err
         inside = pos_err < self.p['position_tolerance'] and ori_err < self.p['orientation_tolerance']
         changed = False
@@ -290,6 +302,7 @@ class GoalNode(Node):
             self.get_logger().warning(f'parameter change rejected: {reason}')
             return SetParametersResult(successful=False, reason=reason)
         self.p = new
+        self._world = self._world_transform(new)
         return SetParametersResult(successful=True)
 
 

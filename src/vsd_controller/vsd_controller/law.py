@@ -33,19 +33,10 @@ ORIENTATION_ERRORS = ("quaternion", "euler_zyx")
 # this arm is ~2-20 (that of Jo); near it cond(T(phi)) grows as 1/|cos(pitch)|.
 ILL_CONDITIONED = 100.0
 
-# The law's parameters as the controller node declares them: name -> (default, description).
-PARAMETERS = {
-    "kp": (400.0, "position stiffness kp (N/m), > 0"),
-    "cp": (40.0, "position damping cp (N s/m), > 0"),
-    "ko": (40.0, "orientation stiffness ko (N m), > 0"),
-    "co": (4.0, "orientation damping co (N m s), > 0"),
-    "c0": ([0.5] * N_JOINTS, "joint damping C0, one per joint (N m s), > 0"),
-    "orientation_error": ("quaternion", "orientation error: 'quaternion' (Eq. (14)) or 'euler_zyx' (baseline)"),
-    "gravity_compensation": (True, "add g(q) to the torque"),
-    "saturate": (True, "clamp the torque to effort_limits"),
-    "effort_limits": ([], "torque limits per joint (N m); empty: the arm model's actuator limits"),
-    "posture_gain": (0.0, "null-space posture stiffness (N m/rad) towards 'home'; 0 = off"),
-}
+# ROS parameter name -> Gains / LawOptions field (the node's table holds their descriptions).
+_GAIN_FIELDS = {"kp": "kp", "cp": "cp", "ko": "ko", "co": "co", "c0": "C0"}
+_OPTION_FIELDS = ("orientation_error", "gravity_compensation", "saturate", "effort_limits",
+                  "posture_gain")
 
 
 def _positive(name, value):
@@ -131,23 +122,14 @@ class LawOptions:
 
 
 def config_from_parameters(params):
-    """``(Gains, LawOptions)`` from a flat mapping of the names in :data:`PARAMETERS`.
+    """``(Gains, LawOptions)`` from a flat mapping of ROS parameter names (``kp`` ... ``c0``,
+    ``orientation_error`` ... ``posture_gain``).
 
-    Missing names take their defaults; other names (the node's own) are ignored.
+    Missing names keep the dataclass defaults; other names (the node's own) are ignored.
     Raises ValueError naming the offending parameter.
     """
-    def get(name):
-        return params.get(name, PARAMETERS[name][0])
-
-    gains = Gains(kp=get("kp"), cp=get("cp"), ko=get("ko"), co=get("co"), C0=get("c0"))
-    limits = get("effort_limits")
-    options = LawOptions(
-        orientation_error=get("orientation_error"),
-        gravity_compensation=get("gravity_compensation"),
-        saturate=get("saturate"),
-        effort_limits=limits,
-        posture_gain=get("posture_gain"),
-    )
+    gains = Gains(**{field: params[name] for name, field in _GAIN_FIELDS.items() if name in params})
+    options = LawOptions(**{name: params[name] for name in _OPTION_FIELDS if name in params})
     return gains, options
 
 
@@ -193,7 +175,7 @@ class LawOutput:
     E: float                        # J, kinetic + position_potential + orientation_potential
     kinetic: float                  # J, 1/2 qdot^T H qdot
     position_potential: float       # J, 1/2 kp |e_p|^2
-    orientation_potential: float    # J, 2 ko (1 - eta~^2), the potential of ko e_o
+    orientation_potential: float    # J, 2 ko (1 - eta~^2), the potential of ko e_o (euler_zyx: 1/2 ko |e_phi|^2)
     orientation_potential_paper: float  # J, 1/2 ko (1 - eta~^2) as printed in Eq. (28)
     D: float                        # W, qdot^T C0 qdot + cp |xdot|^2 + co |w|^2 (|phidot|^2 for Euler)
     saturated: bool                 # some |tau| exceeded its limit (clamped if options.saturate)
@@ -310,10 +292,13 @@ class VsdLaw:
         if saturated and options.saturate:
             tau = np.minimum(np.maximum(tau, -limits), limits)
 
-        kinetic = 0.5 * float(qdot.dot(model.H.dot(qdot)))  # Eq. (28), kinetic energy
+        kinetic = model.kinetic_energy(qdot)                 # Eq. (28), 1/2 qdot^T H qdot
         position_potential = 0.5 * kp * float(e_p.dot(e_p))  # Eq. (28), position potential
         one_minus_eta2 = float(eps_tilde.dot(eps_tilde))    # = 1 - eta~^2, without cancellation near 0
-        orientation_potential = 2.0 * ko * one_minus_eta2   # potential of ko e_o (DESIGN §1)
+        if self._euler:
+            orientation_potential = 0.5 * ko * float(e_phi.dot(e_phi))  # potential of ko e_phi, Sec. 4.2
+        else:
+            orientation_potential = 2.0 * ko * one_minus_eta2   # potential of ko e_o (DESIGN §1)
         D = (float(self._C0.dot(qdot * qdot)) + cp * float(xdot.dot(xdot))
              + rate_dissipation)                            # Eq. (25b), D = -dE/dt
 
@@ -324,7 +309,7 @@ class VsdLaw:
             eta_tilde=eta_tilde, eps_tilde=eps_tilde, e_o=e_o,
             theta_tilde=quaternion.angle(xi_tilde),
             euler_zxy=euler.matrix_to_zxy(R), euler_zyx=euler_zyx, e_phi=e_phi,
-            E=kinetic + position_potential + orientation_potential,  # Eq. (28) with 2 ko
+            E=kinetic + position_potential + orientation_potential,  # Eq. (28), the law's own potential
             kinetic=kinetic, position_potential=position_potential,
             orientation_potential=orientation_potential,
             orientation_potential_paper=0.5 * ko * one_minus_eta2,  # Eq. (28) as printed

@@ -88,7 +88,7 @@ def run(setpoints, duration, law=None, physics=None, q0=None, start_pose=None):
         desc = arm.load_description()
         law = VsdLaw(ArmModel(desc))
     if physics is None:
-        physics = Physics(law.arm.desc) if law.arm.desc is not None else Physics(model=law.arm.model)
+        physics = Physics(model=law.arm.model)   # the same compiled arm, read-only in both
     if q0 is None and start_pose is not None:
         q0 = start_configuration(law.arm, *start_pose)
     if q0 is None:

@@ -14,6 +14,9 @@ import sys
 import rclpy
 import yaml
 from rclpy.executors import ExternalShutdownException
+from rclpy.signals import SignalHandlerOptions
+
+from vsd_core.signals import stop_on_signals
 
 ROS_EPILOG = ('ROS arguments follow --ros-args, e.g. -p NAME:=VALUE, --params-file FILE, '
               '-r FROM:=TO; the parameters: ros2 param describe <node> <name>.')
@@ -43,10 +46,11 @@ def node_parser(prog, description):
     return argparse.ArgumentParser(prog=prog, description=description, epilog=ROS_EPILOG)
 
 
-def spin_forever(executor, context=None):
-    """Run `executor` until the context shuts down (SIGINT/SIGTERM) or Ctrl-C."""
+def spin_forever(executor, context=None, stop=None):
+    """Run `executor` until `stop` (a `vsd_core.signals.StopRequest`: SIGINT/SIGTERM) is set,
+    the context shuts down, or a second Ctrl-C; each check falls between two executor turns."""
     try:
-        while rclpy.ok(context=context):
+        while rclpy.ok(context=context) and not stop:
             executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
@@ -61,17 +65,18 @@ def run_node(node_class, name, args=None):
     doc = sys.modules[node_class.__module__].__doc__ or ''
     parse_node_args(node_parser(os.path.basename(argv[0]) if argv else name,
                                 doc.split('\n\n')[0]), argv)
-    try:
-        rclpy.init(args=argv)
-        node = node_class()
-    except START_ERRORS as e:
-        rclpy.logging.get_logger(name).fatal(f'cannot start: {rcl_reason(e)}')
+    with stop_on_signals() as stop:    # Ctrl-C ends the spin loop, never a callback
+        try:
+            rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+            node = node_class()
+        except START_ERRORS as e:
+            rclpy.logging.get_logger(name).fatal(f'cannot start: {rcl_reason(e)}')
+            rclpy.try_shutdown()
+            return 2
+        executor = EventsExecutor()
+        executor.add_node(node)
+        gc.freeze()     # set-up objects out of the collector: no long GC pauses at 1 kHz (DESIGN §6)
+        spin_forever(executor, stop=stop)
+        node.destroy_node()
         rclpy.try_shutdown()
-        return 2
-    executor = EventsExecutor()
-    executor.add_node(node)
-    gc.freeze()     # set-up objects out of the collector: no long GC pauses at 1 kHz (DESIGN §6)
-    spin_forever(executor)
-    node.destroy_node()
-    rclpy.try_shutdown()
     return 0

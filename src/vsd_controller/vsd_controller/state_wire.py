@@ -31,13 +31,12 @@ class ControllerStateEncoder:
     def _layout(self, orientation_error):
         entry = self._layouts.get(orientation_error)
         if entry is None:
-            layout = (wire.Layout().scalar('i').scalar('I').string(self.frame_id)
+            layout = (wire.header_layout(wire.Layout(), self.frame_id)
                       .string(orientation_error).scalar('?').scalar('d', N_DOUBLES))
             for _ in range(N_TORQUE_TERMS):
                 layout.doubles(self.n)
             layout.scalar('?')
-            strings = tuple(a for s in (self.frame_id, orientation_error)
-                            for a in (len(s.encode()) + 1, s.encode() + b'\0'))
+            strings = (*wire.string_args(self.frame_id), *wire.string_args(orientation_error))
             entry = self._layouts[orientation_error] = (layout.build(), strings)
         return entry
 

@@ -169,3 +169,19 @@ def test_malformed_file_is_a_clear_error(tmp_path):
     path.write_text("dh: []\n")
     with pytest.raises(ValueError, match="malformed"):
         arm.load_description(path)
+
+
+def test_joint_order_maps_any_permutation_and_rejects_the_rest():
+    order = arm.JointOrder()
+    names = list(arm.JOINT_NAMES)
+    assert order.index(names) is None                       # in order: nothing to apply
+    shuffled = names[::-1]
+    values = np.arange(7.0)[::-1]                           # value i belongs to joint(i + 1)
+    index = order.index(shuffled)
+    np.testing.assert_array_equal(values[index], np.arange(7.0))
+    assert order.index(list(shuffled)) is index             # cached for the same order
+    assert order.index(names) is None
+    for bad in (names[:6], names[:6] + ['joint1'], names + ['gripper'], [f'j{i}' for i in range(7)]):
+        with pytest.raises(ValueError, match='do not match'):
+            order.index(bad)
+    assert order.index(names) is None                       # a rejected list left no trace

@@ -1,5 +1,5 @@
 """ArmModel: pose, Jacobians, g(q) and H(q) against MuJoCo's full pipeline; IK; Physics."""
-
+import copy
 import dataclasses
 import math
 
@@ -54,7 +54,8 @@ def test_gravity_is_inverse_dynamics_at_rest_and_not_the_bias(model):
 
 
 def test_inertia_matrix_equals_mj_fullM_and_is_spd(model, desc):
-    m = model.model
+    m = copy.deepcopy(model.model)
+    m.opt.enableflags |= mujoco.mjtEnableBit.mjENBL_ENERGY   # d.energy[1]: MuJoCo's kinetic energy
     d = mujoco.MjData(m)
     H = np.zeros((7, 7))
     for q, qdot in _random_states(100, 3):
@@ -65,7 +66,8 @@ def test_inertia_matrix_equals_mj_fullM_and_is_spd(model, desc):
         np.testing.assert_allclose(model.H, H, atol=1e-12)
         np.testing.assert_allclose(model.H, model.H.T, atol=0.0)
         assert np.linalg.eigvalsh(model.H)[0] >= desc.armature.min() - 1e-12
-        assert model.kinetic_energy(qdot) == pytest.approx(0.5 * qdot @ H @ qdot, rel=1e-12)
+        assert d.energy[1] > 0.0
+        assert model.kinetic_energy(qdot) == pytest.approx(d.energy[1], rel=1e-9)
 
 
 def test_inertia_includes_armature(desc):

@@ -24,6 +24,31 @@ BASE_FRAME = "base_link"
 EE_SITE = "ee_site"
 HOME_KEY = "home"
 
+
+class JointOrder:
+    """Puts the values of a message's joints (``names``, any order) into ``JOINT_NAMES`` order.
+
+    ``index(names)`` is the index array to apply (None when the names are already in order);
+    ValueError unless ``names`` is a permutation of ``JOINT_NAMES``. The last order seen is
+    cached: at 1 kHz the check is one list compare.
+    """
+
+    def __init__(self, joint_names=JOINT_NAMES):
+        self.names = list(joint_names)
+        self._seen, self._index = list(joint_names), None
+
+    def index(self, names):
+        if names == self._seen:
+            return self._index
+        if len(names) != len(self.names) or set(names) != set(self.names):
+            raise ValueError(f"joint names {list(names)} do not match {self.names}")
+        order = {name: i for i, name in enumerate(names)}
+        index = [order[name] for name in self.names]
+        self._index = None if index == list(range(len(index))) else np.array(index)
+        self._seen = list(names)
+        return self._index
+
+
 ENV_DESCRIPTION = "VSD_ARM_DESCRIPTION"
 _PACKAGE = "vsd_core"
 _INTEGRATORS = {

@@ -17,7 +17,7 @@ import numpy as np
 from vsd_core import quaternion
 
 # Below this |cos| of the middle angle the first and last axes are taken as aligned.
-_GIMBAL_COS = 1e-12
+GIMBAL_COS = 1e-12
 _TWO_PI = 2.0 * math.pi
 
 
@@ -54,7 +54,7 @@ def matrix_to_zxy(R):
     (r00, r01, _), (r10, r11, _), (r20, r21, r22) = np.asarray(R, dtype=float).tolist()
     cb = math.hypot(r20, r22)
     b = math.atan2(r21, cb)
-    if cb > _GIMBAL_COS:
+    if cb > GIMBAL_COS:
         a = math.atan2(-r01, r11)
         c = math.atan2(-r20, r22)
     else:
@@ -74,7 +74,7 @@ def matrix_to_zyx(R):
     (r00, r01, _), (r10, r11, _), (r20, r21, r22) = np.asarray(R, dtype=float).tolist()
     cp = math.hypot(r00, r10)
     pitch = math.atan2(-r20, cp)
-    if cp > _GIMBAL_COS:
+    if cp > GIMBAL_COS:
         yaw = math.atan2(r10, r00)
         roll = math.atan2(r21, r22)
     else:

@@ -33,12 +33,10 @@ class ArmModel:
     """
 
     def __init__(self, desc=None, model=None):
-        self.desc = desc if desc is not None else (None if model is not None else arm.load_description())
-        self.model = model if model is not None else arm.build_model(self.desc)
+        self.model = model if model is not None else arm.build_model(desc)   # default: the installed arm
         self.data = mujoco.MjData(self.model)
         self.site_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, arm.EE_SITE)
         nv = self.model.nv
-        self.nv = nv
         # qvel stays zero in this MjData, so mj_rne(flg_acc=0) yields g(q) alone.
         self.data.qvel[:] = 0.0
         self.x = self.data.site_xpos[self.site_id]
@@ -67,7 +65,7 @@ class ArmModel:
 
     def kinetic_energy(self, qdot):
         """``1/2 qdot^T H qdot`` (J) at the last :meth:`update` (needs ``inertia=True``)."""
-        return 0.5 * float(qdot @ self.H @ qdot)
+        return 0.5 * float(qdot.dot(self.H.dot(qdot)))
 
     def forward(self, q):
         """Copies of ``(x, R)`` at ``q`` (``mj_kinematics`` only: J, g and H are not updated;

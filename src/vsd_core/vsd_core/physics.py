@@ -15,8 +15,7 @@ class Physics:
     """Owns an ``MjModel``/``MjData`` of the arm and advances it one timestep per call."""
 
     def __init__(self, desc=None, model=None):
-        self.desc = desc if desc is not None else (None if model is not None else arm.load_description())
-        self.model = model if model is not None else arm.build_model(self.desc)
+        self.model = model if model is not None else arm.build_model(desc)   # default: the installed arm
         self.data = mujoco.MjData(self.model)
         self.nv = self.model.nv
         self._home = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_KEY, arm.HOME_KEY)
@@ -27,19 +26,19 @@ class Physics:
         """Integration step (s)."""
         return float(self.model.opt.timestep)
 
-    def reset_home(self):
-        """Go to the ``home`` keyframe at rest, time 0, zero torque."""
+    def reset_home(self, time=0.0):
+        """Go to the ``home`` keyframe at rest, zero torque, at ``time`` (s)."""
         mujoco.mj_resetDataKeyframe(self.model, self.data, self._home)
+        self.data.time = float(time)
         mujoco.mj_forward(self.model, self.data)
 
     def set_state(self, q, qdot=None, time=None):
         """Set joint angles (7,) rad, velocities (7,) rad/s (default 0) and optionally time (s)."""
         q = np.asarray(q, dtype=float)
         qdot = np.zeros(self.nv) if qdot is None else np.asarray(qdot, dtype=float)
-        if q.shape != (self.nv,) or qdot.shape != (self.nv,):
-            raise ValueError(f"q and qdot must have shape ({self.nv},)")
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qdot))):
-            raise ValueError("q and qdot must be finite")
+        for name, v in (("joint positions", q), ("joint velocities", qdot)):
+            if v.shape != (self.nv,) or not np.all(np.isfinite(v)):
+                raise ValueError(f"{name} must be {self.nv} finite numbers, got {v.tolist()}")
         self.data.qpos[:] = q
         self.data.qvel[:] = qdot
         self.data.ctrl[:] = 0.0

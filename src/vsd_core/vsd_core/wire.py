@@ -79,28 +79,34 @@ class Layout:
         return struct.Struct(''.join(self._parts))
 
 
-def _string_args(text):
+def string_args(text):
+    """The values a :meth:`Layout.string` of ``text`` packs: (length + 1, bytes with the NUL)."""
     b = text.encode() + b'\0'
     return (len(b), b)
 
 
-def _header_layout(layout, frame_id):
+def header_layout(layout, frame_id):
+    """Add a std_msgs/Header (stamp sec, nanosec; ``frame_id`` fixed) to ``layout``."""
     return layout.scalar('i').scalar('I').string(frame_id)
+
+
+def _named_arrays(names, frame_id, n_arrays):
+    """(Struct, leading values) of header + ``names`` (string[]) + ``n_arrays`` float64[n]."""
+    layout = header_layout(Layout(), frame_id).scalar('I')
+    for name in names:
+        layout.string(name)
+    for _ in range(n_arrays):
+        layout.doubles(len(names))
+    return layout.build(), (*string_args(frame_id), len(names),
+                            *[a for name in names for a in string_args(name)])
 
 
 class JointStateEncoder:
     """sensor_msgs/JointState with fixed joint names and 7-element (n-element) arrays."""
 
     def __init__(self, names, frame_id=''):
-        n = len(names)
-        layout = _header_layout(Layout(), frame_id).scalar('I')
-        for name in names:
-            layout.string(name)
-        for _ in range(3):
-            layout.doubles(n)
-        self._struct = layout.build()
-        self._names = (*_string_args(frame_id), n, *[a for name in names for a in _string_args(name)])
-        self.n = n
+        self._struct, self._names = _named_arrays(names, frame_id, 3)
+        self.n = len(names)
 
     def encode(self, ns, position, velocity, effort):
         """Bytes of the message stamped ``ns`` (integer ns); sequences of n floats each."""
@@ -114,14 +120,8 @@ class EffortCommandEncoder:
     """vsd_msgs/EffortCommand (header, name[], effort[]) with fixed joint names."""
 
     def __init__(self, names, frame_id=''):
-        n = len(names)
-        layout = _header_layout(Layout(), frame_id).scalar('I')
-        for name in names:
-            layout.string(name)
-        layout.doubles(n)
-        self._struct = layout.build()
-        self._names = (*_string_args(frame_id), n, *[a for name in names for a in _string_args(name)])
-        self.n = n
+        self._struct, self._names = _named_arrays(names, frame_id, 1)
+        self.n = len(names)
 
     def encode(self, sec, nanosec, effort):
         """Bytes of the command stamped (sec, nanosec); ``effort``: n floats, N m."""
@@ -195,7 +195,7 @@ class _Reader:
         (count,) = _U32.unpack_from(data, offset)
         offset += 4
         cached = self._names_bytes
-        if cached is not None and data[start:start + len(cached)] == cached:
+        if cached is not None and data.startswith(cached, start):   # no copy of the slice
             return self._names, start + len(cached)
         names = []
         for _ in range(count):

@@ -28,7 +28,7 @@ float64 jacobian_condition        # condition number of the analytical Jacobian 
 float64 energy                    # E = kinetic + position_potential + orientation_potential, J (corrected Eq. 28)
 float64 kinetic_energy            # 1/2 qdot^T H(q) qdot, J
 float64 position_potential        # 1/2 kp |e_p|^2, J
-float64 orientation_potential     # 2 ko (1 - eta~^2), J (the potential whose gradient is Jo^T ko e_o)
+float64 orientation_potential     # J: quaternion law 2 ko (1 - eta~^2) (its gradient is Jo^T ko e_o); euler_zyx 1/2 ko |e_phi|^2
 float64 orientation_potential_paper  # 1/2 ko (1 - eta~^2), J (as printed in Eq. 28; kept for comparison)
 float64 dissipation               # D = qdot^T C0 qdot + cp |xdot|^2 + co |w|^2 = -dE/dt, W (Eq. 25b)
 

@@ -12,22 +12,24 @@ class CommandError(ValueError):
     """The command is unusable; the message says why."""
 
 
-def check_command(names, effort, joint_names, limits):
-    """Return (tau, clamped) for a command, in `joint_names` order; raise CommandError if bad.
+def check_command(names, effort, order, limits):
+    """Return (tau, clamped) for a command, in joint order; raise CommandError if bad.
 
-    names: the command's joint names (empty = already in `joint_names` order).
-    effort: joint torques, N m. limits: symmetric effort limits, N m, shape (n,).
+    names: the command's joint names (empty = already in joint order); order: the sim's
+    `vsd_core.arm.JointOrder`. effort: joint torques, N m. limits: symmetric effort limits,
+    N m, shape (n,).
     """
-    n = len(joint_names)
+    n = len(order.names)
     if len(effort) != n:
         raise CommandError(f"expected {n} efforts, got {len(effort)}")
     tau = np.asarray(effort, dtype=float)
     if len(names):
-        if len(names) != n or set(names) != set(joint_names):
-            raise CommandError(f"joint names {list(names)} do not match {list(joint_names)}")
-        if list(names) != list(joint_names):
-            order = {name: i for i, name in enumerate(names)}
-            tau = tau[[order[name] for name in joint_names]]
+        try:
+            index = order.index(names)
+        except ValueError as e:
+            raise CommandError(str(e)) from None
+        if index is not None:
+            tau = tau[index]
     # ndarray methods rather than np.all / np.clip: this runs at 1 kHz and those wrappers
     # cost more than the arithmetic.
     if not np.isfinite(tau).all():

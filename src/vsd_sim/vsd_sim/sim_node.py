@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import gc
-import os
 import re
 import sys
 import threading
@@ -33,6 +32,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
+from rclpy.signals import SignalHandlerOptions
 from rcl_interfaces.msg import SetParametersResult
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
@@ -40,12 +40,12 @@ from std_srvs.srv import SetBool
 from vsd_msgs.msg import EffortCommand, SimStatus
 from vsd_msgs.srv import ResetSim, StepSim
 
-from vsd_core import euler, params, wire
-from vsd_core.arm import JOINT_NAMES, load_description
+from vsd_core import euler, params, timing, wire
+from vsd_core.arm import JOINT_NAMES, JointOrder, load_description
 from vsd_core.throttle import LogThrottle
 from vsd_core.kinematics import ArmModel, IKError
+from vsd_core.signals import stop_on_signals
 from vsd_core.physics import Physics
-from vsd_core.timing import sleep_until
 from vsd_sim.commands import CommandError, check_command
 
 # Reliable so a recorder gets every sample; depth so a briefly slow subscriber catches up.
@@ -81,6 +81,7 @@ class SimNode(Node):
         self.physics = Physics(desc)
         self._kinematics = ArmModel(desc)   # for the IK of pose start/reset only
         self._limits = np.asarray(desc.effort_limit, dtype=float)
+        self._order = JointOrder()                    # command names -> joint order
         self._set_initial_state()
 
         self._tau = np.zeros(len(JOINT_NAMES))       # last good command, N m
@@ -94,7 +95,6 @@ class SimNode(Node):
         self.stats = dict(steps=0, command_timeouts=0, rejected_commands=0, clamped_commands=0,
                           missed_cycles=0, stale_commands=0, published_states=0)
 
-        self._state = JointState(name=list(JOINT_NAMES))   # header.stamp = that of the last state sent
         self._state_encoder = wire.JointStateEncoder(JOINT_NAMES)   # joint_states go as CDR bytes
         self._decode_command = wire.EffortCommandDecoder(
             fallback=lambda data: deserialize_message(data, EffortCommand))
@@ -144,14 +144,13 @@ class SimNode(Node):
 
     def _publish_state(self):
         """Publish /clock and joint_states for the current physics state (stamp = sim time)."""
-        ns = round(self.physics.time * 1e9)   # integer ns: stamps compare exactly
-        stamp = self._state.header.stamp
-        stamp.sec, stamp.nanosec = divmod(ns, 1_000_000_000)
-        data = self._state_encoder.encode(ns, self.physics.q.tolist(), self.physics.qdot.tolist(),
-                                          self.physics.applied_effort.tolist())
-        self._awaiting_ns = ns
+        d = self.physics.data
+        ns = round(d.time * 1e9)   # integer ns: stamps compare exactly
+        data = self._state_encoder.encode(ns, d.qpos.tolist(), d.qvel.tolist(), d.actuator_force.tolist())
+        self._awaiting_ns = ns     # one int: read whole by the status timer's thread
         if ns >= self._next_clock_ns:
-            self._clock_msg.clock = stamp
+            stamp = self._clock_msg.clock
+            stamp.sec, stamp.nanosec = divmod(ns, 1_000_000_000)
             self._clock_pub.publish(self._clock_msg)
             self._next_clock_ns = ns + round(self.p['clock_period'] * 1e9)
         self._state_pub.publish(data)
@@ -164,7 +163,7 @@ class SimNode(Node):
     # ---- commands ------------------------------------------------------------------------
     def _on_command(self, msg):
         try:
-            tau, clamped = check_command(msg.name, msg.effort, JOINT_NAMES, self._limits)
+            tau, clamped = check_command(msg.name, msg.effort, self._order, self._limits)
         except CommandError as e:
             self.stats['rejected_commands'] += 1
             self._warn('reject', f'effort_command rejected ({e}); keeping the last good command')
@@ -225,21 +224,15 @@ class SimNode(Node):
     # ---- real time -----------------------------------------------------------------------
     def _realtime_loop(self):
         if self.p['realtime_priority'] > 0:
-            try:    # Linux: pid 0 = the calling thread
-                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self.p['realtime_priority']))
-            except (AttributeError, OSError) as e:
-                self.get_logger().warning(f"realtime_priority {self.p['realtime_priority']} not set ({e}): "
+            problem = timing.set_fifo(self.p['realtime_priority'])
+            if problem:
+                self.get_logger().warning(f"realtime_priority {self.p['realtime_priority']} not set ({problem}): "
                                           'stepping with normal scheduling')
-        dt = self.physics.timestep
-        next_t = time.perf_counter() + dt
-        while self._running and rclpy.ok(context=self.context):
-            sleep_until(next_t)    # sleep most of the period, spin the last 0.3 ms
-            late = time.perf_counter() - next_t
-            if late > dt:
-                self.stats['missed_cycles'] += 1
-                next_t = time.perf_counter()     # resynchronise rather than burst to catch up
+        for late, missed in timing.periodic(self.physics.timestep):
+            if not (self._running and rclpy.ok(context=self.context)):
+                return
+            self.stats['missed_cycles'] += missed
             self._jitter.append(late)
-            next_t += dt
             with self._lock:
                 if not self._paused and self._running:
                     try:
@@ -262,7 +255,7 @@ class SimNode(Node):
                       command_timeouts=self.stats['command_timeouts'],
                       rejected_commands=self.stats['rejected_commands'],
                       clamped_commands=self.stats['clamped_commands'])
-        m.header.stamp = self._state.header.stamp
+        m.header.stamp.sec, m.header.stamp.nanosec = divmod(self._awaiting_ns, 1_000_000_000)
         if jitter.size:
             m.period_jitter_p50, m.period_jitter_p99 = np.percentile(jitter, [50, 99]).tolist()
             m.period_jitter_max = float(jitter.max())
@@ -294,6 +287,8 @@ class SimNode(Node):
                 for _ in range(req.steps):
                     self._step(self._tau)
                     self._publish_state()
+                if req.steps:
+                    self._answered = False   # the state stepped to awaits its own answer
                 resp.success, resp.message = True, f'stepped {req.steps} with the held command'
             resp.sim_time = self.physics.time
         return resp
@@ -301,15 +296,14 @@ class SimNode(Node):
     def _on_reset(self, req, resp):
         try:
             with self._lock:
-                t = self.physics.time   # sim time never jumps back: /clock stays monotonic
+                # Sim time never jumps back (/clock stays monotonic), and the reset state is
+                # stamped one step on: an answer to the state before the reset (same stamp)
+                # must not be applied to the new one.
+                t = self.physics.time + self.physics.timestep
                 if req.target == ResetSim.Request.TARGET_HOME:
-                    self.physics.reset_home()
-                    self.physics.set_state(self.physics.q, time=t)
+                    self.physics.reset_home(time=t)
                 elif req.target == ResetSim.Request.TARGET_JOINTS:
-                    q = np.asarray(req.joint_positions, dtype=float)
-                    if q.shape != (len(JOINT_NAMES),) or not np.all(np.isfinite(q)):
-                        raise ValueError(f'joint_positions must be {len(JOINT_NAMES)} finite angles, got {list(req.joint_positions)}')
-                    self.physics.set_state(q, time=t)
+                    self.physics.set_state(np.asarray(req.joint_positions, dtype=float), time=t)
                 elif req.target == ResetSim.Request.TARGET_POSE:
                     from vsd_core import quaternion
                     o = req.pose.orientation
@@ -319,6 +313,7 @@ class SimNode(Node):
                 else:
                     raise ValueError(f'unknown target {req.target}')
                 self._tau = np.zeros_like(self._tau)
+                self._answered = False
                 self._publish_state()
         except (ValueError, IKError) as e:
             resp.success, resp.message = False, str(e)
@@ -370,23 +365,24 @@ def main(args=None):
     except RuntimeError as e:          # rclpy's RCLInvalidROSArgsError
         parser.error(f'invalid ROS arguments: {_rcl_reason(e)}')
     parser.parse_args(own)
-    try:
-        rclpy.init(args=argv)
-        node = SimNode()
-    except (ValueError, RuntimeError, OSError, yaml.YAMLError, rclpy.exceptions.ParameterException) as e:
-        rclpy.logging.get_logger('sim').fatal(f'cannot start: {_rcl_reason(e)}')
+    with stop_on_signals() as stop:    # Ctrl-C ends the spin loop, never a callback
+        try:
+            rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+            node = SimNode()
+        except (ValueError, RuntimeError, OSError, yaml.YAMLError, rclpy.exceptions.ParameterException) as e:
+            rclpy.logging.get_logger('sim').fatal(f'cannot start: {_rcl_reason(e)}')
+            rclpy.try_shutdown()
+            return 2
+        executor = EventsExecutor()
+        executor.add_node(node)
+        gc.freeze()     # set-up objects out of the collector: no long GC pauses at 1 kHz
+        try:
+            while rclpy.ok() and not stop:
+                executor.spin_once(timeout_sec=0.1)
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+        node.destroy_node()
         rclpy.try_shutdown()
-        return 2
-    executor = EventsExecutor()
-    executor.add_node(node)
-    gc.freeze()     # set-up objects out of the collector: no long GC pauses at 1 kHz
-    try:
-        while rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    node.destroy_node()
-    rclpy.try_shutdown()
     return 0
 
 
