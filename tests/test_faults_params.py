@@ -7,7 +7,7 @@ import re
 import time
 
 import pytest
-from rclpy.exceptions import InvalidParameterTypeException, ParameterUninitializedException
+from rclpy.exceptions import InvalidParameterTypeException
 from rclpy.parameter import Parameter
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -186,10 +186,7 @@ def test_invalid_runtime_value_is_rejected_and_the_old_one_kept(context, case, c
 
 
 def _value(node, name):
-    try:
-        v = node.get_parameter(name).value
-    except ParameterUninitializedException:     # an empty typed double[] (no sequence)
-        return None
+    v = node.get_parameter(name).value
     return list(v) if hasattr(v, '__len__') and not isinstance(v, str) else v
 
 

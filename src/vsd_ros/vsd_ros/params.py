@@ -116,21 +116,18 @@ def declare(node, specs: Sequence[ParamSpec]) -> dict:
             else:
                 desc.integer_range = [
                     IntegerRange(from_value=int(s.low), to_value=int(s.high), step=1)]
-        if kind is list and not s.default:
-            # rclpy infers no type from []: declare a typed double[] without a value.
-            from rclpy.parameter import Parameter
-            node.declare_parameter(s.name, Parameter.Type.DOUBLE_ARRAY, desc)
-            continue
-        # Numbers are dynamically typed so `-p kp:=400` works; the table checks the value.
+        # Numbers and lists are dynamically typed so `-p kp:=400` works; the table checks the
+        # value. An empty list is declared with the value [] (rclpy calls its type byte[]):
+        # a statically typed double[] has no empty value in rclpy, and an unset one makes
+        # get_parameters answer a whole batch with nothing (ros2 param dump, the bag's record).
         desc.dynamic_typing = kind in (float, list)
+        # rcl reads a params file's `[]` as "not set": for a list whose default is [] that is
+        # the default (a value of its own, so get_parameters answers it).
+        given = (getattr(node, '_parameter_overrides', None) or {}).get(s.name)
+        empty = kind is list and not s.default and given is not None and given.value is None
         node.declare_parameter(s.name, [float(x) for x in s.default] if kind is list else s.default,
-                               desc)
-    values = {}
-    for s in specs:
-        try:
-            values[s.name] = coerce(s, node.get_parameter(s.name).value)
-        except Exception:   # an unset typed double[] (ParameterUninitializedException)
-            values[s.name] = []
+                               desc, ignore_override=empty)
+    values = {s.name: coerce(s, node.get_parameter(s.name).value) for s in specs}
     errors = validate_all(specs, values)
     if errors:
         raise ValueError("invalid parameters: " + "; ".join(errors))
