@@ -4,7 +4,9 @@ Messages go out as the serialized bytes stored in the bag, in log-time order, at
 ``t0 + (log_time - first log time) / rate``, each topic with the reliability, durability and
 depth its publishers offered when it was recorded (``setpoint`` stays transient local).
 ``--clock`` publishes ``/clock`` from the bag's log times (instead of any recorded
-``/clock``), so nodes with ``use_sim_time`` follow the replay.
+``/clock``), so nodes with ``use_sim_time`` follow the replay. A replayed topic that another
+node publishes too (a replay beside the running nodes) is warned about, naming the topic and
+its publishers: replay on another ``ROS_DOMAIN_ID`` or with ``--topics`` / remapping.
 
 Usage::
 
@@ -28,6 +30,7 @@ from vsd_ros.run import parse_node_args, run
 
 TICK = 0.001        # s (wall) between publishing rounds
 MAX_PER_TICK = 50   # messages per round at most, so subscribers in the same executor keep up
+LIVE_CHECK_PERIOD = 0.5   # s (wall) between two looks for live publishers of the replayed topics
 
 
 def publisher_qos(profiles):
@@ -68,7 +71,31 @@ class Player(Node):
             self.reader.close()
             raise
         self.published = {name: 0 for name in self.topics}
-        self.create_timer(TICK, self._tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.live = {}          # topic -> the other nodes publishing it (warned once each)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(TICK, self._tick, clock=steady)
+        self.create_timer(LIVE_CHECK_PERIOD, self.check_live, clock=steady)
+        self.check_live()
+
+    def check_live(self):
+        """Warn, once per topic, about the replayed topics that other nodes publish too: a
+        replay beside running nodes feeds them the recorded messages as if live (the goal
+        node takes replayed goals, the sim replayed commands). Discovery takes a moment, so
+        this runs every LIVE_CHECK_PERIOD s; returns ``live``."""
+        me = (self.get_name(), self.get_namespace())
+        for topic in [*self.topics, *(['/clock'] if self.clock else [])]:
+            if topic in self.live:
+                continue
+            others = sorted({f"{i.node_namespace.rstrip('/')}/{i.node_name}"
+                             for i in self.get_publishers_info_by_topic(topic)
+                             if (i.node_name, i.node_namespace) != me})
+            if others:
+                self.live[topic] = others
+                self.get_logger().warning(
+                    f"{topic} already has live publishers ({', '.join(others)}): its subscribers "
+                    f"get the replayed messages too; replay on another ROS_DOMAIN_ID, with "
+                    f"--topics, or remap (-r {topic}:=/replay{topic}) to keep them apart")
+        return self.live
 
     def _open(self, topics, clock):
         """Check the topics to replay and create their publishers (and /clock's)."""

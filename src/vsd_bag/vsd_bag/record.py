@@ -9,7 +9,10 @@ Log time = sim time, exactly: for a message that starts with a ``std_msgs/Header
 ``header.stamp`` (read from the CDR bytes; for ``tf2_msgs/TFMessage``, the first transform's);
 for ``/clock``, its own time; for any other
 message (and a header stamp that is zero or more than 10 s away from ``/clock``), the latest
-``/clock`` the recorder received. ``--log-time wall`` records the wall clock instead.
+``/clock`` the recorder received; one that comes before any ``/clock`` (the recorder's own
+start-up ``/rosout`` lines) is logged at the first ``/clock``, so the bag's start and duration
+are its data's (a recording that never sees ``/clock`` logs them at 0). ``--log-time wall``
+records the wall clock instead.
 MCAP publish time = wall-clock receive time (rclpy does not expose the DDS source stamp).
 
 Loss is detected, not assumed away: a stamped topic whose stamps advance by one regular period
@@ -165,10 +168,12 @@ class Recorder(Node):
         self.error = None
         self._raise_errors = raise_errors
         self._clock_ns = None
+        self._before_clock = []  # (channel, data, wall ns) received before the first /clock
         self.stamp_gaps = {}     # topic -> StampGaps, the stamped topics
         self._subs = {}
         self._skipped = set()
         self._param_nodes = set() if snapshot_parameters else None
+        self.parameters = {}     # node -> the parameter record written for it (name -> JSON)
         self.bag.add_metadata('vsd_bag.run', {
             'command': ' '.join(sys.argv), 'host': socket.gethostname(),
             'started_wall': datetime.now().astimezone().isoformat(),
@@ -248,10 +253,10 @@ class Recorder(Node):
                 log = now
             elif is_clock:
                 sec, nsec = unpack(data, 4)
-                log = self._clock_ns = sec * 1_000_000_000 + nsec
+                log = sec * 1_000_000_000 + nsec
+                self._set_clock(log)
             else:
-                clock = self._clock_ns
-                log = clock if clock is not None else 0
+                clock = log = self._clock_ns
                 if stamp_at is not None and len(data) >= stamp_at + 8:   # (an empty TFMessage has none)
                     sec, nsec = unpack(data, stamp_at)
                     stamp = sec * 1_000_000_000 + nsec
@@ -259,6 +264,9 @@ class Recorder(Node):
                         log = stamp
                     if gaps is not None and gaps(stamp) is not None:
                         self._warn_gap(topic, gaps)
+                if log is None:       # no sim time yet: logged at the first /clock
+                    self._before_clock.append((channel, data, now))
+                    return
             if gaps is not None and wall:
                 sec, nsec = unpack(data, 4)
                 if gaps(sec * 1_000_000_000 + nsec) is not None:
@@ -282,7 +290,23 @@ class Recorder(Node):
 
     def _on_clock_only(self, data):
         sec, nsec = _TIME.unpack_from(data, 4)
-        self._clock_ns = sec * 1_000_000_000 + nsec
+        self._set_clock(sec * 1_000_000_000 + nsec)
+
+    def _set_clock(self, ns):
+        """The latest /clock; the first one is the log time of the messages that came before
+        any sim time (the recorder's own start-up /rosout lines), so the bag starts at its data."""
+        self._clock_ns = ns
+        if self._before_clock:
+            self._write_before_clock(ns)
+
+    def _write_before_clock(self, log):
+        held, self._before_clock = self._before_clock, []
+        for channel, data, now in held:
+            try:
+                self.bag.write(channel, log, data, now)
+            except BagWriteError as exc:
+                self._fail(exc)
+                return
 
     def _tick(self):
         if self.error is None:
@@ -338,16 +362,47 @@ class Recorder(Node):
         future.add_done_callback(lambda f: self._got_values(fqn, getter, names, f))
 
     def _got_values(self, fqn, client, names, future):
-        from rclpy.parameter import parameter_value_to_python
-        self.destroy_client(client)
+        """The batch's answer; rclpy answers a whole batch with nothing when one name has no
+        value (an uninitialized parameter), so then each name is asked alone."""
+        from rcl_interfaces.srv import GetParameters
         result = future.result()
-        if result is None or self.error is not None or self.bag.closed:
+        values = list(result.values) if result is not None else []
+        if len(values) == len(names):
+            self.destroy_client(client)
+            self._store_parameters(fqn, dict(zip(names, values)))
             return
-        # JSON is also YAML: one flow-style value per parameter, e.g. [0.5, 0.5] or "home".
-        values = {n: json.dumps(_jsonable(parameter_value_to_python(v)))
-                  for n, v in zip(names, result.values)}
+        answers = {}
+
+        def got_one(name, f):
+            one = f.result()
+            answers[name] = one.values[0] if one is not None and len(one.values) == 1 else None
+            if len(answers) == len(names):
+                self.destroy_client(client)
+                self._store_parameters(fqn, {n: answers[n] for n in names})
+        for name in names:
+            f = client.call_async(GetParameters.Request(names=[name]))
+            f.add_done_callback(lambda f, n=name: got_one(n, f))
+
+    def _store_parameters(self, fqn, values):
+        """Write ``parameters:<fqn>`` (name -> the value as JSON, which is also YAML: one
+        flow-style value per parameter, e.g. [0.5, 0.5] or "home"); a name that gave no value
+        is said and listed in ``parameters_unanswered:<fqn>`` (its value: null)."""
+        from rclpy.parameter import parameter_value_to_python
+        if self.error is not None or self.bag.closed:
+            return
+        unanswered = sorted(n for n, v in values.items() if v is None)
+        if unanswered:
+            self.get_logger().warning(
+                f"parameters of {fqn}: no value for {', '.join(unanswered)} (get_parameters "
+                f"answered nothing); recorded as unanswered")
+        record = {n: json.dumps(None if v is None else _jsonable(parameter_value_to_python(v)))
+                  for n, v in values.items()}
         try:
-            self.bag.add_metadata(f'parameters:{fqn}', values)
+            self.bag.add_metadata(f'parameters:{fqn}', record)
+            self.parameters[fqn] = record
+            if unanswered:
+                self.bag.add_metadata(f'parameters_unanswered:{fqn}',
+                                      {n: 'no value from get_parameters' for n in unanswered})
         except BagWriteError as exc:
             self._fail(exc)
 
@@ -360,6 +415,8 @@ class Recorder(Node):
     def close(self):
         """Close the bag: summary, metadata record and metadata.yaml (idempotent)."""
         if not self.bag.closed:
+            if self._before_clock and self.bag.failed is None:
+                self._write_before_clock(0)   # no /clock ever came: no sim time to give them
             loss = self.loss_summary()
             checked = sorted(t for t, g in self.stamp_gaps.items() if g.period)
             if self.bag.failed is None:
