@@ -340,6 +340,42 @@ def test_sim_tf_equals_fk_of_the_description_for_every_link(live):
     assert np.linalg.norm(first[:3, 3] - last[:3, 3]) > 0.05
 
 
+def test_a_viewer_that_joins_a_waiting_sim_gets_the_start_states_tf_at_once(context, executor, spin):
+    """The sim without a controller holds time at 0 and publishes its start state again every
+    republish_period: its /tf goes with it (issue 26: the first /tf came one tf_period after
+    the start, so a viewer joining then drew no arm while joint_states had it), stamped 0 and
+    equal to the FK of that state."""
+    from sensor_msgs.msg import JointState
+    from tf2_msgs.msg import TFMessage
+    from vsd_sim.sim_node import SimNode
+    sim = SimNode(context=context, cli_args=['--ros-args', '--params-file', str(FIG2[0]),
+                                             '--params-file', str(FIG2[1])])
+    node = rclpy.create_node('tf_viewer', context=context)     # joins after the sim started
+    got = {'/tf': [], 'joint_states': []}
+    data = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    node.create_subscription(TFMessage, '/tf', got['/tf'].append, data)
+    node.create_subscription(JointState, 'joint_states', got['joint_states'].append, data)
+    executor.add_node(sim)
+    executor.add_node(node)
+    try:
+        assert spin(executor, lambda: got['/tf'] and got['joint_states'], 15.0), \
+            (len(got['/tf']), len(got['joint_states']))
+        assert sim.physics.time == 0.0                    # no controller: time stood still
+        moving = _transforms(got['/tf'][0])
+        assert {tr[4] for tr in moving} == {0}
+        static = [(urdf.WORLD_FRAME, 'base_link', np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0])),
+                  *[tr for tr in sim.tf.frames.fixed if tr[0] != urdf.WORLD_FRAME]]
+        composed = _compose(static + [tr[:4] for tr in moving], root=urdf.WORLD_FRAME)
+        q = np.array(got['joint_states'][0].position)
+        chain = urdf.Chain(COMMITTED_URDF.read_text(), base=urdf.WORLD_FRAME)
+        expected = chain.frames(q)
+        for link in [*arm.LINK_NAMES, arm.EE_LINK]:
+            np.testing.assert_allclose(composed[link], expected[link], atol=1e-9, err_msg=link)
+    finally:
+        sim.destroy_node()
+        node.destroy_node()
+
+
 def test_goal_node_publishes_the_setpoint_frame(live):
     got, _, counts = live
     frames = [m for m in got['/tf'] if m.transforms[0].child_frame_id == 'setpoint']

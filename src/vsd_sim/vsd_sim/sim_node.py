@@ -172,7 +172,7 @@ class SimNode(Node):
         self.stats['published_states'] += 1
         if self.on_state_published is not None:
             self.on_state_published(ns)
-        self.tf.publish(ns, d.qpos)   # issue 14 hook: /tf when tf_period is due
+        self.tf.publish(ns, d.qpos, again=clock)   # issue 14 hook: /tf when tf_period is due or the state again
 
     def _fallback(self):
         """The torque of a step without a usable command: zero, or (hold, brake) the brake:

@@ -79,10 +79,12 @@ class ArmTfPublisher:
         self._next_ns = start_ns
         self.published = 0
 
-    def publish(self, ns, qpos):
-        """Send `/tf` for the state ``qpos`` stamped ``ns`` (integer ns) if `tf_period` is due."""
+    def publish(self, ns, qpos, again=False):
+        """Send `/tf` for the state ``qpos`` stamped ``ns`` (integer ns) if `tf_period` is due,
+        or with ``again`` (the state published again: the start state while the sim waits for
+        a controller, a resumed or reset one), so a viewer that joins then draws the arm at once."""
         period = self._node.p['tf_period']
-        if ns < self._next_ns or period <= 0.0:
+        if (ns < self._next_ns and not again) or period <= 0.0:
             return
         self._next_ns = ns + round(period * 1e9)
         t, xi = self.frames.moving(qpos)
