@@ -434,6 +434,70 @@ def test_a_gripper_below_the_chain_is_rigid_and_its_mass_is_carried():
     np.testing.assert_allclose(d.site_xpos[0], d0.site_xpos[0] + flange @ [0, 0, 0.1034], atol=1e-12)
 
 
+PEDESTAL = (  # world -> pedestal -> panda_link0, each offset and rotated, the pedestal with a mass
+    '<link name="world"/>\n'
+    '  <joint name="to_pedestal" type="fixed"><parent link="world"/><child link="pedestal"/>'
+    '<origin xyz="0.4 -0.3 0.2" rpy="0.3 -0.2 0.9"/></joint>\n'
+    '  <link name="pedestal"><inertial><mass value="20"/><origin xyz="0 0 0.1"/>'
+    '<inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>\n'
+    '  <joint name="mount" type="fixed"><parent link="pedestal"/><child link="panda_link0"/>'
+    '<origin xyz="0.05 0.1 0.6" rpy="-0.4 0.25 1.2"/></joint>\n'
+    '  <link name="panda_link0">')
+
+
+@pytest.mark.parametrize("base_link", ["panda_link0", None])
+def test_a_base_below_offset_links_composes_every_offset(tmp_path, base_link):
+    """world -> pedestal -> panda_link0, each fixed joint with an offset and a rotation of its
+    own (issue 26): world_to_base is the pose of the base composed through every link above it
+    (the numpy reading of the URDF, never MuJoCo), and the base's TF tree (ArmFrames: world ->
+    base, the fixed links below it, the joints) puts every link where that reading and MuJoCo's
+    own compile of the raw URDF do, at random q. Without base_link the base is the pedestal
+    (the root link below the world) and panda_link0 a fixed link below it."""
+    from vsd_core import quaternion, urdf
+    from vsd_core.frames import ArmFrames
+    text = _panda_text().replace('<link name="panda_link0">', PEDESTAL, 1)
+    path = tmp_path / "pedestal.urdf"
+    path.write_text(text)
+    robot = description.load(text, base_link=base_link)
+    base = base_link or "pedestal"
+    assert robot.chain.base_link == base
+    chain = UrdfChain(path, "world", "panda_link8")
+    reading = {link: T for link, T, _ in chain.frames(np.zeros(7))}
+    pos, quat = robot.chain.world_to_base
+    np.testing.assert_allclose(pos, reading[base][:3, 3], atol=1e-12)
+    np.testing.assert_allclose(quaternion.to_matrix(quat), reading[base][:3, :3], atol=1e-12)
+
+    spec = mujoco.MjSpec.from_string(text)
+    spec.compiler.fusestatic = False
+    raw = spec.compile()
+    d = mujoco.MjData(raw)
+    frames = ArmFrames(robot.model, robot.chain.world_to_base_xyzw(), base)
+    rng = np.random.default_rng(26)
+    for _ in range(5):
+        q = rng.uniform(robot.chain.joint_range[:, 0], robot.chain.joint_range[:, 1])
+        d.qpos[:] = 0.0
+        for name, v in zip(robot.chain.joint_names, q):
+            d.qpos[raw.jnt_qposadr[raw.joint(name).id]] = v
+        mujoco.mj_kinematics(raw, d)
+        world = {urdf.WORLD_FRAME: np.eye(4)}
+        left = frames.transforms(q)
+        while left:
+            ready = [tr for tr in left if tr[0] in world]
+            assert ready, [tr[:2] for tr in left]
+            for parent, child, t, xi in ready:
+                T = np.eye(4)
+                T[:3, :3], T[:3, 3] = quaternion.to_matrix(xi), t
+                world[child] = world[parent] @ T
+            left = [tr for tr in left if tr[1] not in world]
+        expected = {link: T for link, T, _ in chain.frames(q)}
+        for link in ["panda_link0", *robot.chain.link_names]:
+            np.testing.assert_allclose(world[link], expected[link], atol=1e-9, err_msg=link)
+            body = raw.body(link).id
+            np.testing.assert_allclose(world[link][:3, 3], d.xpos[body], atol=1e-9, err_msg=link)
+            np.testing.assert_allclose(world[link][:3, :3], d.xmat[body].reshape(3, 3), atol=1e-9,
+                                       err_msg=link)
+
+
 def test_a_fixed_world_joint_is_world_to_base_and_base_is_the_model_frame():
     """URDF world -> base fixed joint: reported as world_to_base; the model's frame stays
     base_link (same FK as without it) and gravity is turned into base_link."""
