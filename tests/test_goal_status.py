@@ -101,6 +101,17 @@ def goal(context, executor, spin, collector):
     node.destroy_node()
 
 
+def test_idle_is_published_before_the_first_goal_and_the_start_is_said(capfd, goal):
+    """goal/status says idle for the states before any goal (issue 26: nothing came before
+    the first goal, the documented idle was never seen), and the node logs a start-up line."""
+    for status in goal.states(3):
+        assert status.status == GoalStatus.STATUS_IDLE and status.goal_id == 0
+    started = capfd.readouterr().err
+    assert "goal node of the paper's arm" in started and 'goals on /goal_pose' in started, started
+    active = goal.send(goal_near((0.01, 0.0, 0.0)))
+    assert active.status == ACTIVE and active.goal_id == 1
+
+
 def test_reported_errors_are_the_distances_to_the_goal(goal):
     goal.send(goal_near(dx=(0.0003, -0.0004, 0.0012), angle_deg=0.07))
     s = goal.state()

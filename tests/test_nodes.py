@@ -374,3 +374,25 @@ def test_goal_node_judges_joint_states_in_any_joint_order(context):
     finally:
         node.destroy_node()
 
+
+
+def test_one_process_puts_controller_and_goal_on_sim_time_unless_told(context, capfd):
+    """all_in_one without a params file (the README's `-p arm:=panda` line) warned 'use_sim_time
+    not set ... state ages are not judged' (issue 26): beside the sim that owns time, the
+    controller and the goal node follow /clock by default; a use_sim_time given is kept."""
+    from rclpy.parameter import Parameter
+    system = System(context=context)
+    try:
+        assert system.controller.get_parameter('use_sim_time').value is True
+        assert system.goal.get_parameter('use_sim_time').value is True
+        system.run_until(0.2, timeout=60.0)
+        assert system.controller.counts['answered'] > 0
+    finally:
+        system.close()
+    assert 'use_sim_time not set' not in capfd.readouterr().err
+    system = System(context=context, overrides={'controller': [Parameter('use_sim_time', value=False)]})
+    try:
+        assert system.controller.get_parameter('use_sim_time').value is False
+        assert system.goal.get_parameter('use_sim_time').value is True
+    finally:
+        system.close()

@@ -125,6 +125,18 @@ def test_without_wait_exit_0_means_the_goal_node_accepted_it(system):
     assert system.goal._status.status != GoalStatus.STATUS_REACHED
 
 
+def test_a_normalised_quaternion_is_accepted_with_the_goal_nodes_warning(system):
+    """`--quat 0 0 0 2` (norm 2): accepted (exit 0), and the goal node's normalisation warning
+    is passed on (issue 26: send_goal said only 'goal accepted')."""
+    system.sim.set_paused(True)
+    code, out = send_goal(_spin(system), '0.3', '-0.3', '0.25', '--quat', '0', '0', '0', '2',
+                          '--timeout', '20')
+    assert code == 0, out
+    assert 'goal accepted as set-point 2, with a warning: orientation quaternion had norm 2; normalised' \
+        in out, out
+    assert system.goal.counts['normalised'] == 1
+
+
 def test_without_wait_a_goal_nobody_acknowledges_is_exit_4(context, executor):
     """Without --wait a goal whose acceptance never comes (lost on the way, or a goal node that
     does not answer) is exit 4, not a silent 0."""

@@ -16,6 +16,7 @@ import time
 
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
 
 from vsd_controller.controller_node import ControllerNode
 from vsd_controller.goal_node import GoalNode
@@ -59,6 +60,11 @@ class System:
         self.controller = ControllerNode(parameter_overrides=overrides.get('controller', []), **kw)
         self.goal = GoalNode(parameter_overrides=overrides.get('goal', []), **kw)
         self.nodes = [self.sim, self.controller, self.goal]
+        # The sim owns time (DESIGN §3): beside it, in one process, the controller and the goal
+        # node follow its /clock unless a parameter file or -p says use_sim_time themselves.
+        for node in (self.controller, self.goal):
+            if 'use_sim_time' not in (getattr(node, '_parameter_overrides', None) or {}):
+                node.set_parameters([Parameter('use_sim_time', value=True)])
         # A misspelled parameter or node key is said, not dropped (rclpy drops it silently).
         params.warn_undeclared(rclpy.logging.get_logger('params'),
                                [(n, n.param_specs) for n in self.nodes], list(sys.argv) + cli)

@@ -106,6 +106,11 @@ class GoalNode(Node):
                                  qos.NEWEST, raw=True)   # CDR bytes, see vsd_ros.wire; the newest state is the one to judge
         self._play_sequence(0.0)
         self._publish_status()
+        timed = len(self.p['sequence_times'])
+        self.get_logger().info(
+            f"goal node of {self.arm.label}: goals on {self._goal_sub.topic_name} in "
+            f"'{BASE_FRAME}' or '{self.p['world_frame']}', set-points on {self._pub.topic_name}, "
+            f"status on {self._status_pub.topic_name}" + (f', {timed} timed set-points' if timed else ''))
 
     # ---- validation ------------------------------------------------------------------------
     def validate(self, msg):
@@ -271,6 +276,8 @@ class GoalNode(Node):
         self._sim_time = t
         self._play_sequence(t)
         if self._setpoint is None or t < self._setpoint_t:
+            if t - self._last_status_time >= self.p['status_period']:
+                self._publish_status()   # idle is said too, every status_period
             return False   # nothing to judge yet, or a timed set-point before its switch time
         self._tf.publish(sec * 1_000_000_000 + nanosec, self._setpoint)   # issue 14 hook
         return True

@@ -190,7 +190,13 @@ def _send(node, args, stop):
         rclpy.spin_once(node, timeout_sec=0.05)
         code, new_id, decided = fate(statuses, stamp, goal_id)
         if new_id is not None and goal_id is None:
-            log.info(f'goal accepted as set-point {new_id}')
+            # The goal node's warning about an accepted goal (a non-unit quaternion normalised)
+            # rides in the reason of the status that announces it.
+            warned = next((s.reason for s in statuses if s.goal_id == new_id and s.reason), '')
+            if warned:
+                log.warning(f'goal accepted as set-point {new_id}, with a warning: {warned}')
+            else:
+                log.info(f'goal accepted as set-point {new_id}')
         goal_id = new_id
         if goal_id is not None:
             mine = [s for s in statuses if s.goal_id == goal_id]
