@@ -16,4 +16,10 @@ setup(
     maintainer_email='vsd-maintainers@example.com',
     description='ROS plumbing shared by the vsd executables.',
     license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'echo = vsd_ros.topic_echo:main',
+            'param = vsd_ros.param_dump:main',
+        ],
+    },
 )
