@@ -7,18 +7,9 @@ set -eo pipefail
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 [ -x "$ROOT/.venv/bin/python" ] || { echo "vsd: .venv missing: run 'make test' or scripts/bootstrap.sh first" >&2; exit 1; }
 # shellcheck disable=SC1091
-. "$ROOT/.venv/bin/activate"
-export AMENT_PREFIX_PATH=$VIRTUAL_ENV${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}
-export CMAKE_PREFIX_PATH=$VIRTUAL_ENV${CMAKE_PREFIX_PATH:+:$CMAKE_PREFIX_PATH}
-# The ROS wheels re-exec every Python process to set LD_LIBRARY_PATH; setting it here once
-# saves that second start-up in every node and test subprocess.
-ros_libs=$(find "$VIRTUAL_ENV/lib/python3.11/site-packages" -maxdepth 1 -type d -name 'ros_*.libs' | tr '\n' ':')
-export LD_LIBRARY_PATH=$VIRTUAL_ENV/lib:$ros_libs${LD_LIBRARY_PATH:-}
-export _ROS_WHEELS_BOOTSTRAP_COMPLETE=1
-if [ -f "$ROOT/ros2_ws/install/local_setup.sh" ]; then
-  # shellcheck disable=SC1091
-  COLCON_CURRENT_PREFIX="$ROOT/ros2_ws/install" . "$ROOT/ros2_ws/install/local_setup.sh"
-fi
+. "$ROOT/.venv/bin/activate"      # (bootstrap.sh makes it source scripts/workspace-env.sh)
+# shellcheck disable=SC1091
+[ "${VSD_WORKSPACE:-}" = "$ROOT" ] || . "$ROOT/scripts/workspace-env.sh"
 if [ "${1:-}" = vsd-run-inner ]; then
   shift
   [ $# -ge 2 ] || { echo "usage: vsd-run PACKAGE EXECUTABLE [ARGS...]   (same as 'ros2 run')" >&2; exit 2; }

@@ -179,3 +179,20 @@ def test_services_round_trip(context, executor, spin):
     assert f1.result().success and f1.result().sim_time == pytest.approx(0.25)
     assert list(f2.result().joint_positions) == [0.1] * 7
     node.destroy_node()
+
+
+def test_activate_alone_gives_the_workspace(tmp_path):
+    """`. .venv/bin/activate` in a fresh shell is all a user needs (issue 26: vsd_msgs did not
+    import, the workspace was not sourced): vsd_msgs and the vsd packages import from
+    ros2_ws/install, and the ament index has them, as `source install/setup.bash` gives."""
+    import subprocess
+    env = {'PATH': '/usr/bin:/bin', 'HOME': str(tmp_path)}
+    script = (f'. {REPO}/.venv/bin/activate && python -c "'
+              'import vsd_msgs.msg, vsd_bag, ament_index_python.packages as a; '
+              'print(vsd_msgs.msg.SimStatus.__module__, vsd_bag.__file__, '
+              "a.get_package_prefix('vsd_msgs'))\"")
+    out = subprocess.run(['bash', '-c', script], capture_output=True, text=True, timeout=60, env=env)
+    assert out.returncode == 0, out.stderr
+    module, bag_file, prefix = out.stdout.split()
+    assert module.startswith('vsd_msgs.msg')
+    assert bag_file.startswith(os.path.join(INSTALL, 'vsd_bag')) and prefix == os.path.join(INSTALL, 'vsd_msgs')
