@@ -71,7 +71,7 @@ if [ ! -f "$stamp" ] || [ "$VENV/.vsd-requirements" -nt "$stamp" ] \
   (
     cd "$WS"
     # shellcheck disable=SC1091
-    VSD_BUILDING=1 . "$VENV/bin/activate"      # the venv alone: not the install being rebuilt
+    VSD_NO_WORKSPACE=1 . "$VENV/bin/activate"      # the venv alone: not the install being rebuilt
     export AMENT_PREFIX_PATH=$VIRTUAL_ENV CMAKE_PREFIX_PATH=$VIRTUAL_ENV
     colcon build --base-paths "${base_paths[@]}" --event-handlers console_direct- \
       --cmake-args -DPython3_EXECUTABLE="$VIRTUAL_ENV/bin/python" -DBUILD_TESTING=OFF \
@@ -89,9 +89,9 @@ RUN
 chmod +x "$VENV/bin/vsd-run"
 # 5. `. .venv/bin/activate` alone gives the whole workspace (vsd_msgs, the vsd packages), as
 # `source install/setup.bash` does on a stock install.
-grep -qF 'scripts/workspace-env.sh' "$VENV/bin/activate" || cat >>"$VENV/bin/activate" <<ACTIVATE
+grep -qF 'VSD_NO_WORKSPACE' "$VENV/bin/activate" || cat >>"$VENV/bin/activate" <<ACTIVATE
 
 # The vsd workspace (appended by scripts/bootstrap.sh): the ROS wheels' libraries, ros2_ws/install.
-[ -n "\${VSD_BUILDING:-}" ] || . "$ROOT/scripts/workspace-env.sh"
+if [ -z "\${VSD_NO_WORKSPACE:-}" ]; then VSD_ROOT="$ROOT"; . "$ROOT/scripts/workspace-env.sh"; fi
 ACTIVATE
 echo "vsd setup: ready in $(( $(date +%s) - started )) s"

@@ -7,9 +7,10 @@ set -eo pipefail
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 [ -x "$ROOT/.venv/bin/python" ] || { echo "vsd: .venv missing: run 'make test' or scripts/bootstrap.sh first" >&2; exit 1; }
 # shellcheck disable=SC1091
-. "$ROOT/.venv/bin/activate"      # (bootstrap.sh makes it source scripts/workspace-env.sh)
+VSD_NO_WORKSPACE=1 . "$ROOT/.venv/bin/activate"   # the venv alone: this checkout's workspace below
+VSD_ROOT=$ROOT
 # shellcheck disable=SC1091
-[ "${VSD_WORKSPACE:-}" = "$ROOT" ] || . "$ROOT/scripts/workspace-env.sh"
+. "$ROOT/scripts/workspace-env.sh"
 if [ "${1:-}" = vsd-run-inner ]; then
   shift
   [ $# -ge 2 ] || { echo "usage: vsd-run PACKAGE EXECUTABLE [ARGS...]   (same as 'ros2 run')" >&2; exit 2; }

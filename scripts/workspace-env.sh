@@ -1,10 +1,9 @@
 # The workspace environment on top of an activated .venv: the ROS wheels' libraries and the
 # colcon install of ros2_ws (what `source install/setup.bash` gives on a stock install).
-# Sourced by scripts/with-env.sh and by .venv/bin/activate (scripts/bootstrap.sh appends it),
-# so `. .venv/bin/activate` alone makes vsd_msgs and the vsd packages importable.
-# POSIX sh: it runs in the user's interactive shell (no set -e here).
-VSD_ROOT=$(cd "$(dirname "$VIRTUAL_ENV")" && pwd)
-export VSD_WORKSPACE=$VSD_ROOT
+# Sourced, with VSD_ROOT set to the repository, by scripts/with-env.sh and by .venv/bin/activate
+# (scripts/bootstrap.sh appends it), so `. .venv/bin/activate` alone makes vsd_msgs and the vsd
+# packages importable. POSIX sh: it runs in the user's interactive shell (no set -e here).
+: "${VSD_ROOT:?set VSD_ROOT to the repository before sourcing workspace-env.sh}"
 export AMENT_PREFIX_PATH=$VIRTUAL_ENV${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}
 export CMAKE_PREFIX_PATH=$VIRTUAL_ENV${CMAKE_PREFIX_PATH:+:$CMAKE_PREFIX_PATH}
 # The ROS wheels re-exec every Python process to set LD_LIBRARY_PATH; setting it here once

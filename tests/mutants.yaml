@@ -374,6 +374,20 @@
   replace: "spec.option.gravity = gravity.tolist()"
   tests: [src/vsd_core/test/test_description.py::test_a_fixed_world_joint_is_world_to_base_and_base_is_the_model_frame]
 
+- id: description-world-to-base-last-offset
+  what: world_to_base is the base's offset in its parent only, not composed through every link above it (issue 26)
+  file: src/vsd_core/vsd_core/description.py
+  find: "T_wb = _pose(d0.xpos[base], d0.xquat[base])"
+  replace: "T_wb = _pose(m0.body_pos[base], m0.body_quat[base])"
+  tests: [src/vsd_core/test/test_description.py::test_a_base_below_offset_links_composes_every_offset]
+
+- id: frames-fixed-link-unrotated
+  what: a fixed link below the base goes on /tf_static with its offset but without its rotation (issue 26)
+  file: src/vsd_core/vsd_core/frames.py
+  find: "model.body_pos[b].copy(), model.body_quat[b].copy()))"
+  replace: "model.body_pos[b].copy(), np.array((1.0, 0.0, 0.0, 0.0))))"
+  tests: [src/vsd_core/test/test_description.py::test_a_base_below_offset_links_composes_every_offset]
+
 - id: description-keeps-damping
   what: the description's joint damping kept (dissipation outside the law's energy balance)
   file: src/vsd_core/vsd_core/description.py
@@ -394,6 +408,35 @@
   find: "            centre, last = p, 1"
   replace: "            last = 0"
   tests: [src/vsd_core/test/test_description.py]
+
+# ---- recording (vsd_bag.record) and parameters (vsd_ros.params): issue 26 ----------------------
+- id: record-gap-of-one-missed
+  what: the recorder's stamp-gap rule misses a gap of exactly one message (two periods between stamps)
+  file: src/vsd_bag/vsd_bag/record.py
+  find: "if period and d > 1.5 * period:"
+  replace: "if period and d > 2 * period:"
+  tests: [src/vsd_bag/test/test_record_play.py::test_stamp_gaps_learns_the_period_and_ignores_irregular_topics]
+
+- id: record-parameter-batch-lost
+  what: a get_parameters batch answered with nothing (one name without a value) is zipped against the names, so the node's whole record is lost
+  file: src/vsd_bag/vsd_bag/record.py
+  find: "        if len(values) == len(names):\n            self.destroy_client(client)"
+  replace: "        if True:\n            self.destroy_client(client)"
+  tests: [src/vsd_bag/test/test_record_play.py::test_a_parameter_without_a_value_is_recorded_as_unanswered_not_the_whole_node_lost]
+
+- id: record-before-clock-at-zero
+  what: the messages received before the first /clock are logged at 0, so the bag starts at log time 0
+  file: src/vsd_bag/vsd_bag/record.py
+  find: "            self._write_before_clock(ns)"
+  replace: "            self._write_before_clock(0)"
+  tests: [tests/test_bag_live.py::test_the_bag_starts_at_its_data_not_at_log_time_zero]
+
+- id: params-empty-list-from-file-unset
+  what: a params file's [] for a list whose default is [] leaves the parameter without a value
+  file: src/vsd_ros/vsd_ros/params.py
+  find: "empty = kind is list and not s.default and given is not None and given.value is None"
+  replace: "empty = False"
+  tests: [tests/test_bag_live.py::test_the_bag_holds_every_nodes_parameters_with_their_values]
 
 # ---- bag analysis (vsd_bag) -------------------------------------------------------------------
 - id: metrics-settling-one-sample-early
