@@ -181,7 +181,15 @@ def test_a_partial_run_writes_its_own_report_with_claims_from_its_runs_only(tmp_
     for stale in ('kp 4x', 'position_dominant', 'Euler', 'all 1 quaternion'):
         assert stale not in text.split('## Runs')[0], stale
     assert 'reproduced for the quaternion run' in text
-    assert "(partial:" in capfd.readouterr().out
+    # issue 26: 'all 1 segments', a 'largest rise of E' that is negative, the gain-study claim
+    # judged although none of its runs was made, '1 runs'.
+    claims = text.split('## Runs')[0]
+    assert 'the one segment ends within' in claims and 'all 1 segments' not in claims
+    assert 'fig2-quaternion: E never rises (largest step-to-step change -' in claims
+    assert 'rise of E per step -' not in claims
+    assert 'overshoot appears in orientation only' not in claims
+    printed = capfd.readouterr()
+    assert "(partial:" in printed.out and 'demo: 1 run in ' in printed.out and '1 runs' not in printed.out
     # The nodes' INFO lines it quieted are back for the rest of this process.
     assert rclpy.logging.get_logger_effective_level('goal') == before
 

@@ -35,7 +35,11 @@ def judge(runs, plan):
     their own table (`vsd_bringup.arm_runs`)."""
     arms = {r['name'] for r in plan if r.get('arm')}
     runs = {n: r for n, r in runs.items() if n not in arms}
-    return study_verdict.amend_claims(evaluate(runs), runs, plan)   # issue 13 hook
+    claims = evaluate(runs)
+    picks = [r['name'] for r in plan if r.get('study_trial') and r['name'] in runs]
+    if not picks and not any(study_verdict.CLAIM_MARK in c['claim'] for c in claims):
+        return claims    # no run of the gain claim was made: it is left out, not judged
+    return study_verdict.amend_claims(claims, runs, plan)   # issue 13 hook
 
 
 def _segment_slices(run):
@@ -135,7 +139,9 @@ def evaluate(runs):
         drift = max(abs(s['energy']['integral_D_dt_J'] - s['energy']['drop_J']) /
                     max(abs(s['energy']['drop_J']), 1e-12) for s in r.segments)
         own = '2 ko (1 - eta~^2)' if r.mode == 'quaternion' else '1/2 ko |e_phi|^2'
-        rows.append(f'{name}: largest rise of E per step {rise:.2e} J (its potential {own}); '
+        rise_text = (f'largest rise of E per step {rise:.2e} J' if rise > 0 else
+                     f'E never rises (largest step-to-step change {rise:.2e} J)')
+        rows.append(f'{name}: {rise_text} (its potential {own}); '
                     f'with the printed 1/2 ko (1 - eta~^2): {rise_paper:.2e} J; '
                     f'‖∫D dt − drop of E‖ / drop <= {drift:.1e}')
         if r.mode == 'quaternion':
@@ -162,12 +168,22 @@ def evaluate(runs):
     return claims
 
 
+def count(n, noun):
+    """'1 run', '3 runs'."""
+    return f'{n} {noun}' + ('' if n == 1 else 's')
+
+
+def every(n, noun):
+    """'the one segment', 'all 4 segments'."""
+    return f'the one {noun}' if n == 1 else f'all {n} {noun}s'
+
+
 def _convergence_verdict(conv):
     """From (run, segment, final position error m, orientation error deg, settling s) rows."""
     off = [(n, i, p, o) for n, i, p, o, _ in conv if not (p < POSITION_CONVERGED and o < ORIENTATION_CONVERGED)]
     limit = f'{1e3 * POSITION_CONVERGED:g} mm / {ORIENTATION_CONVERGED:g} deg'
     if not off:
-        return (f'reproduced: all {len(conv)} segments end within {limit} (largest final errors '
+        return (f'reproduced: {every(len(conv), "segment")} end{"s" if len(conv) == 1 else ""} within {limit} (largest final errors '
                 f'{max(p for _, _, p, _, _ in conv):.1e} m, {max(o for _, _, _, o, _ in conv):.1e} deg)')
     return ('not reproduced: ' + '; '.join(f'{n} segment {i + 1} ends {p:.2e} m / {o:.3f} deg off'
                                            for n, i, p, o in off) + f' (limit {limit})')
@@ -181,7 +197,7 @@ def _euler_verdict(q, e, failed):
         return (f"reproduced: the Euler baseline fails from segment {failed[0] + 1} on "
                 f"(t = {first['t_start']:.0f} s, ZYX pitch {_pitch(first):.0f} deg: final error "
                 f"{first['final_error']['position_m']:.2e} m, {first['final_error']['orientation_deg']:.1f} deg) "
-                f"while the quaternion law converges in all {len(q.segments)} segments")
+                f"while the quaternion law converges in {every(len(q.segments), 'segment')}")
     said = []
     if not failed:
         said.append(f'from segment {SINGULAR_SEGMENT + 1} on the Euler baseline ends within {EULER_WORSE:g}x of '

@@ -91,7 +91,7 @@ def _main(argv, quiet):
         domain_id = int(os.environ[domain.ENV])
     jobs = 1 if domain_id is not None else min(args.jobs or parallel.default_jobs(), len(plan))
     t_start = time.monotonic()
-    print(f'demo: {len(plan)} runs into {out}, {jobs} at a time, each on a DDS domain of its own'
+    print(f'demo: {claims_mod.count(len(plan), "run")} into {out}, {jobs} at a time, each on a DDS domain of its own'
           + (f' ({domain_id}: one at a time)' if domain_id is not None else ''), file=sys.stderr)
     try:
         # Ctrl-C stops every run between two executor turns: their bags are closed complete.
@@ -114,7 +114,7 @@ def _main(argv, quiet):
     claims = claims_mod.judge({n: r['run'] for n, r in results.items()}, plan)
     partial = report_mod.partial_text(full_plan, plan, args.duration)
     report = report_mod.write_report(results, claims, out, config_dir, partial)
-    print(f'\ndemo: {len(results)} runs in {time.monotonic() - t_start:.0f} s; report: {report}'
+    print(f'\ndemo: {claims_mod.count(len(results), "run")} in {time.monotonic() - t_start:.0f} s; report: {report}'
           + (f' (partial: {partial})' if partial else ''))
     for c in claims:
         print(f"- {c['verdict'].split(':')[0].split(';')[0]}: {c['claim']}")

@@ -6,7 +6,7 @@ import json
 from pathlib import Path
 
 from vsd_bag import analyze
-from vsd_bringup import arm_runs
+from vsd_bringup import arm_runs, claims as claims_mod
 
 
 def write_report(results, claims, out_dir, config_dir, partial=None):
@@ -68,7 +68,7 @@ def partial_text(plan, made, duration):
     shorter = duration is not None and any(float(duration) != float(r['duration']) for r in made)
     if names == full and not shorter:
         return None
-    what = (f"{len(names)} of the plan's {len(full)} runs ({', '.join(names)})" if names != full
+    what = (f"{len(names)} of the plan's {claims_mod.count(len(full), 'run')} ({', '.join(names)})" if names != full
             else f"all {len(full)} runs of the plan")
     if duration is not None:
         what += f', each {float(duration):g} s of sim time instead of the plan\'s ' + ', '.join(

@@ -60,15 +60,18 @@ def work(spec, events):
             rclpy.logging.set_logger_level(name, rclpy.logging.LoggingSeverity.WARN)
     run = spec['run']
     out = Path(spec['output'])
-    started = time.monotonic()
+    stepping = []     # wall time of the first progress call: the sim was resumed then
 
     def progress(sim_time):
-        events('progress', t=sim_time, wall=time.monotonic() - started)
+        # The same wall as the run's summary (runs.record_run: from the resume on), so the
+        # real-time factor of the progress line is the summary's, not diluted by the set-up.
+        if not stepping:
+            stepping.append(time.monotonic())
+        events('progress', t=sim_time, wall=time.monotonic() - stepping[0])
     try:
         # Ctrl-C ends the run between two executor turns: its bag is closed complete.
         with stop_on_signals() as stop, _domain(spec) as dds:
             events('domain', id=dds.id, reason=dds.reason)
-            started = time.monotonic()
             bag, wall = runs.record_run(run, out, spec['config_dir'], spec.get('duration'),
                                         stop=stop, domain_id=dds.id, progress=progress)
             if stop:
