@@ -142,6 +142,8 @@ row(A, 'recorder stopped with Ctrl-C (SIGINT) while the system records at 1 kHz'
 row(A, 'other processes come and go during a recording (send_goal twice, a second subscriber), the recorder stalls 0.5 s (SIGSTOP)', "no hole: every `joint_states`, `effort_command`, `controller/state` stamp 1 ms after the last; the recorder reports no skipped stamps (bag metadata `vsd_bag.stamp_gaps` empty); each send_goal exits 0", tid('bags', 'test_other_processes_coming_and_going_leave_no_hole'))
 row(A, 'full disk: a real 512 KiB tmpfs (root only, else skipped)', "record exits 1 with 'record: cannot write <file>: disk full; … run `record --recover <bag>`', no callback stack; data up to the failure reads from the full disk; a copy is recovered and opens with the same count", tid('bags', 'test_full_disk_stops_the_recorder_and_keeps_what_was_written'))
 row(A, 'full disk simulated (ENOSPC after 200 kB, recorder in the system process)', 'BagWriteError naming the file and the fix; the recorder stops, the control loop runs on; recovered bag opens', tid('bags', 'test_full_disk_simulated'))
+row(A, 'a node with a parameter that has no value (an uninitialized typed parameter: rclpy answers the whole get_parameters batch with nothing)', "each name asked alone: the others recorded with their values in `parameters:<node>`, the one without as null and listed in `parameters_unanswered:<node>`; WARN 'parameters of <node>: no value for <name> …'", tid('bags', 'test_a_parameter_without_a_value_is_recorded_as_unanswered_not_the_whole_node_lost'))
+row(A, '`play` of topics that live nodes publish too (a replay beside the running system)', "WARN once per topic '<topic> already has live publishers (<nodes>): … replay on another ROS_DOMAIN_ID, with --topics, or remap'; a topic no other node publishes is not named", tid('bags', 'test_play_warns_about_topics_with_live_publishers'))
 texts = {'truncated': 'bag cut at 60 %', 'no-footer': 'bag missing its last 10 bytes', 'corrupt-middle': '64 zero bytes in the middle (corrupt chunk)',
          'foreign-binary': 'a PNG named .mcap', 'yaml-config': 'a YAML config file', 'empty-file': 'an empty .mcap', 'empty-dir': 'an empty directory',
          'garbage-metadata': 'a directory with a broken metadata.yaml', 'missing': 'a path that does not exist'}
@@ -155,6 +157,8 @@ for k, (pkg, exe, args, text) in L.CASES.items():
     row(A, f'`{exe} {a}`', f"usage + '{text}', exit 2, no traceback", tid('cli', 'test_bad_arguments_give_usage_and_exit_2', k))
 for pkg, exe in (('vsd_sim', 'sim_node'), ('vsd_controller', 'controller_node'), ('vsd_controller', 'goal_node')):
     row(A, f'`{exe} -h`', 'usage with the ROS-arguments hint, exit 0', tid('cli', 'test_help_of_a_node_gives_usage_and_exit_0', f'{pkg}-{exe}'))
+for k, (exe, a, text) in L.NOT_THERE.items():
+    row(A, f'`{exe} {" ".join(a)}`', f"exit 1 with '{text}', no traceback", tid('cli', 'test_a_topic_or_node_that_is_not_there_is_exit_1_with_the_reason', k))
 
 FAULTS_MD = f'{REPO}/docs/FAULTS.md'
 

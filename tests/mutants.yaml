@@ -422,7 +422,7 @@
   file: src/vsd_bag/vsd_bag/record.py
   find: "        if len(values) == len(names):\n            self.destroy_client(client)"
   replace: "        if True:\n            self.destroy_client(client)"
-  tests: [src/vsd_bag/test/test_record_play.py::test_a_parameter_without_a_value_is_recorded_as_unanswered_not_the_whole_node_lost]
+  tests: [tests/test_faults_bags.py::test_a_parameter_without_a_value_is_recorded_as_unanswered_not_the_whole_node_lost]
 
 - id: record-before-clock-at-zero
   what: the messages received before the first /clock are logged at 0, so the bag starts at log time 0

@@ -62,12 +62,6 @@ def test_param_dump_get_and_list_read_the_running_node(processes, system):
     assert code == 0 and 'settle_time' in out.split(), out
 
 
-@pytest.mark.parametrize('exe, args, text', [
-    ('echo', ['no/such_topic', '--timeout', '1'], 'echo: no publisher of /no/such_topic within 1 s'),
-    ('param', ['dump', '/no_such_node', '--timeout', '1'], 'param: node /no_such_node not found'),
-    ('param', ['get', '/controller', 'kpp'], 'param: /controller has no parameter kpp'),
-], ids=['echo-no-publisher', 'param-no-node', 'param-no-parameter'])
-def test_a_topic_node_or_parameter_that_is_not_there_is_exit_1_with_the_reason(processes, system,
-                                                                               exe, args, text):
-    code, out = _run(processes, system, exe, *args)
-    assert code == 1 and text in out, out
+def test_a_parameter_the_node_does_not_have_is_exit_1_with_the_reason(processes, system):
+    code, out = _run(processes, system, 'param', 'get', '/controller', 'kpp')
+    assert code == 1 and 'param: /controller has no parameter kpp' in out, out

@@ -250,6 +250,75 @@ def test_full_disk_simulated(context, monkeypatch, tmp_path):
         assert reader.topics['/joint_states'].count > 100
 
 
+# ---- parameters without a value, a replay beside live publishers (issue 26) -----------------
+def test_a_parameter_without_a_value_is_recorded_as_unanswered_not_the_whole_node_lost(
+        context, executor, spin, tmp_path, capfd):
+    """rclpy answers a get_parameters batch with nothing when one name is an uninitialized
+    parameter (issue 26: every bag's parameter records were empty): the recorder asks each name
+    alone, records the others with their values, and says which gave none."""
+    import json
+    import rclpy
+    from rclpy.parameter import Parameter
+    from vsd_bag.reader import BagReader
+    from vsd_bag.record import Recorder
+    node = rclpy.create_node('stand_in', context=context)
+    node.declare_parameter('kp', 512.0)
+    node.declare_parameter('unset', Parameter.Type.DOUBLE_ARRAY)     # typed, no value
+    node.declare_parameter('mode', 'lockstep')
+    recorder = Recorder(output=tmp_path / 'params', topics=['/clock'], context=context,
+                        discovery_period=0.1)
+    executor.add_node(node)
+    executor.add_node(recorder)
+    try:
+        assert spin(executor, lambda: '/stand_in' in recorder.parameters, 15.0)
+    finally:
+        recorder.destroy_node()
+        node.destroy_node()
+    with BagReader(tmp_path / 'params') as reader:
+        meta = reader.metadata()
+    record = {k: json.loads(v) for k, v in meta['parameters:/stand_in'].items()}
+    assert record['kp'] == 512.0 and record['mode'] == 'lockstep' and record['unset'] is None
+    assert meta['parameters_unanswered:/stand_in'] == {'unset': 'no value from get_parameters'}
+    assert 'parameters of /stand_in: no value for unset' in capfd.readouterr().err
+
+
+def test_play_warns_about_topics_with_live_publishers(context, executor, spin, tmp_path, capfd):
+    """A replay beside running nodes (issue 26: replayed goals and commands drove a live
+    system, play said nothing): every replayed topic another node publishes is named, with its
+    publishers, once; a topic no one else publishes is not."""
+    import rclpy
+    from sensor_msgs.msg import JointState
+    from vsd_bag.play import Player
+    from vsd_bag.writer import BagWriter, qos_profile
+    from vsd_ros.msgdefs import Definitions
+    from rclpy.serialization import serialize_message
+    from rosgraph_msgs.msg import Clock
+    with BagWriter(tmp_path / 'small', definitions=Definitions()) as bag:
+        js = bag.add_topic('/joint_states', 'sensor_msgs/msg/JointState', [qos_profile()])
+        ck = bag.add_topic('/clock', 'rosgraph_msgs/msg/Clock', [qos_profile()])
+        for k in range(1, 2001):
+            msg = JointState(name=['joint1'], position=[0.0])
+            msg.header.stamp.nanosec = k * 1_000_000 % 10**9
+            msg.header.stamp.sec = k // 1000
+            bag.write(js, k * 1_000_000, serialize_message(msg))
+            bag.write(ck, k * 1_000_000, serialize_message(Clock(clock=msg.header.stamp)))
+    node = rclpy.create_node('sim', context=context)       # a live sim's joint_states
+    node.create_publisher(JointState, 'joint_states', 10)
+    player = Player(tmp_path / 'small', context=context, topics=['/joint_states', '/clock'])
+    executor.add_node(node)
+    executor.add_node(player)
+    try:
+        assert spin(executor, lambda: '/joint_states' in player.live, 10.0), player.live
+        assert player.live == {'/joint_states': ['/sim']}
+        spin(executor, lambda: False, 0.6)                  # a later look warns not twice
+    finally:
+        player.destroy_node()
+        node.destroy_node()
+    err = capfd.readouterr().err
+    assert err.count('/joint_states already has live publishers (/sim)') == 1, err
+    assert 'ROS_DOMAIN_ID' in err and '/clock already' not in err
+
+
 # ---- bad files -----------------------------------------------------------------------------
 @pytest.fixture(scope='module')
 def bad_files(tmp_path_factory):

@@ -37,6 +37,15 @@ CASES = {
     'analyze-bad-band': ('vsd_bag', 'analyze', ['a', '--band', '2'], '--band must be in (0, 1)'),
     'demo-unknown-run': ('vsd_bringup', 'demo', ['--only', 'no-such-run'], "unknown run(s) ['no-such-run']"),
     'demo-zero-duration': ('vsd_bringup', 'demo', ['--duration', '0'], '--duration must be > 0'),
+    'echo-no-topic': ('vsd_ros', 'echo', [], 'the following arguments are required: topic'),
+    'echo-zero-count': ('vsd_ros', 'echo', ['sim/status', '--count', '0'], '--count must be >= 1'),
+    'param-unknown-verb': ('vsd_ros', 'param', ['set', '/controller'], "invalid choice: 'set'"),
+    'param-get-without-name': ('vsd_ros', 'param', ['get', '/controller'], 'get needs the parameter name'),
+}
+# What is not there (issue 26): exit 1 with the reason, after the --timeout.
+NOT_THERE = {
+    'echo-no-publisher': ('echo', ['no/such_topic', '--timeout', '1'], 'echo: no publisher of /no/such_topic within 1 s'),
+    'param-no-node': ('param', ['dump', '/no_such_node', '--timeout', '1'], 'param: node /no_such_node not found'),
 }
 
 
@@ -55,3 +64,11 @@ def test_bad_arguments_give_usage_and_exit_2(case, run_exe):
 def test_help_of_a_node_gives_usage_and_exit_0(pkg, exe, run_exe):
     r = run_exe(pkg, exe, '-h')
     assert r.returncode == 0 and f'usage: {exe}' in r.stdout and '--ros-args' in r.stdout, r.stdout
+
+
+@pytest.mark.parametrize('case', list(NOT_THERE))
+def test_a_topic_or_node_that_is_not_there_is_exit_1_with_the_reason(case, run_exe):
+    exe, args, text = NOT_THERE[case]
+    r = run_exe('vsd_ros', exe, *args)
+    assert r.returncode == 1 and text in r.stderr, (r.returncode, r.stdout, r.stderr)
+    assert 'Traceback' not in r.stdout + r.stderr

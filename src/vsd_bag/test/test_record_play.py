@@ -227,28 +227,6 @@ def test_play_publishes_clock_from_log_time(small_bag, context, executor, spin):
     node.destroy_node()
 
 
-def test_play_warns_about_topics_with_live_publishers(small_bag, context, executor, spin, capfd):
-    """A replay beside running nodes (issue 26: replayed goals and commands drove a live
-    system, play said nothing): every replayed topic another node publishes is named, with its
-    publishers, once; a topic no one else publishes is not."""
-    import rclpy
-    from sensor_msgs.msg import JointState
-    from vsd_bag.play import Player
-    node = rclpy.create_node('sim', context=context)       # a live sim's joint_states
-    node.create_publisher(JointState, 'joint_states', 10)
-    player = Player(small_bag[0], rate=1.0, context=context, topics=['/joint_states', '/clock'])
-    executor.add_node(node)
-    executor.add_node(player)
-    assert spin(executor, lambda: '/joint_states' in player.live, 10.0), player.live
-    assert player.live == {'/joint_states': ['/sim']}
-    spin(executor, lambda: False, 0.6)                      # a later look warns no twice
-    err = capfd.readouterr().err
-    assert err.count('/joint_states already has live publishers (/sim)') == 1, err
-    assert 'ROS_DOMAIN_ID' in err and '/clock already' not in err
-    player.destroy_node()
-    node.destroy_node()
-
-
 @pytest.mark.parametrize('topics, problem', [
     (['/nope'], r'small_0\.mcap: no topic /nope in the bag'),
     (None, r'no module named .no_such_pkg'),
@@ -367,42 +345,6 @@ def test_log_time_is_the_header_stamp_unless_it_is_far_from_clock(tmp_path):
     assert sorted(logged) == sorted([
         ('/clock', clock_ns), ('/joint_states', clock_ns + 1_000_000), ('/joint_states', clock_ns),
         ('/joint_states', clock_ns), ('/joint_states', clock_ns + 9 * 10**9)])
-
-
-def test_a_parameter_without_a_value_is_recorded_as_unanswered_not_the_whole_node_lost(tmp_path, capfd):
-    """rclpy answers a get_parameters batch with nothing when one name is an uninitialized
-    parameter (issue 26: every bag's parameter records were empty): the recorder asks each name
-    alone, records the others with their values, and says which gave none."""
-    import json
-    import rclpy
-    from rclpy.experimental import EventsExecutor
-    from rclpy.parameter import Parameter
-    from vsd_bag.reader import BagReader
-    from vsd_bag.record import Recorder
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx)
-    executor = EventsExecutor(context=ctx)
-    try:
-        node = rclpy.create_node('stand_in', context=ctx)
-        node.declare_parameter('kp', 512.0)
-        node.declare_parameter('unset', Parameter.Type.DOUBLE_ARRAY)     # typed, no value
-        node.declare_parameter('mode', 'lockstep')
-        recorder = Recorder(output=tmp_path / 'params', topics=['/clock'], context=ctx,
-                            discovery_period=0.1)
-        executor.add_node(node)
-        executor.add_node(recorder)
-        assert _spin(executor, lambda: '/stand_in' in recorder.parameters, 15.0)
-        recorder.destroy_node()
-        node.destroy_node()
-    finally:
-        executor.shutdown()
-        rclpy.try_shutdown(context=ctx)
-    with BagReader(tmp_path / 'params') as reader:
-        meta = reader.metadata()
-    record = {k: json.loads(v) for k, v in meta['parameters:/stand_in'].items()}
-    assert record['kp'] == 512.0 and record['mode'] == 'lockstep' and record['unset'] is None
-    assert meta['parameters_unanswered:/stand_in'] == {'unset': 'no value from get_parameters'}
-    assert 'parameters of /stand_in: no value for unset' in capfd.readouterr().err
 
 
 def test_reader_qos_receives_every_publisher():
