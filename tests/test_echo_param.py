@@ -49,13 +49,25 @@ def test_echo_once_prints_one_message_as_yaml(processes, system, topic, field, v
     assert docs[0][field] == value and 'header' in docs[0], out
 
 
-def test_param_dump_get_and_list_read_the_running_node(processes, system):
+def test_param_dump_get_and_list_read_the_running_node(processes, system, tmp_path):
+    import rclpy
+    from vsd_controller.controller_node import ControllerNode
     code, out = _run(processes, system, 'param', 'dump', '/controller')
     assert code == 0, out
     dumped = yaml.safe_load(out)['/controller']['ros__parameters']
     assert dumped['kp'] == 512.0 and dumped['use_sim_time'] is True
     assert dumped['joint_armature'] == [] and dumped['orientation_error'] == 'quaternion'
     assert set(dumped) >= {s.name for s in system.controller.param_specs}
+    # The dump is a params file: a controller started from it has the running one's values.
+    (tmp_path / 'controller.yaml').write_text(out)
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    try:
+        again = ControllerNode(context=ctx, cli_args=['--ros-args', '--params-file', str(tmp_path / 'controller.yaml')])
+        assert again.p == system.controller.p
+        again.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=ctx)
     code, out = _run(processes, system, 'param', 'get', '/controller', 'kp')
     assert (code, out.strip()) == (0, '512.0')
     code, out = _run(processes, system, 'param', 'list', 'goal')
