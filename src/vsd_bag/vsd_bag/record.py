@@ -409,8 +409,12 @@ class Recorder(Node):
     # -- shutdown --------------------------------------------------------------------------
     @property
     def counts(self):
-        """Messages written per topic so far."""
-        return {t: self.bag.counts[v['channel_id']] for t, v in self.bag.topics.items()}
+        """Messages recorded per topic so far (written, or held for the first /clock)."""
+        held = {}
+        for channel, _, _ in self._before_clock:
+            held[channel] = held.get(channel, 0) + 1
+        return {t: self.bag.counts[v['channel_id']] + held.get(v['channel_id'], 0)
+                for t, v in self.bag.topics.items()}
 
     def close(self):
         """Close the bag: summary, metadata record and metadata.yaml (idempotent)."""

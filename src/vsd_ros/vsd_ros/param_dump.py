@@ -15,7 +15,8 @@ import argparse
 import sys
 import time
 
-from vsd_ros.run import make_executor, parse_node_args, session
+from vsd_ros.run import absolute, parse_node_args, session, tool_node
+from vsd_ros.topic_echo import to_plain
 
 
 def _parser():
@@ -77,10 +78,6 @@ class _Client:
         return out
 
 
-def _plain(v):
-    return list(v) if hasattr(v, '__len__') and not isinstance(v, str) else v
-
-
 def nested(values):
     """``{'a.b': 1}`` -> ``{'a': {'b': 1}}``, as ``ros2 param dump`` writes dotted names."""
     out = {}
@@ -89,7 +86,7 @@ def nested(values):
         level = out
         for key in path:
             level = level.setdefault(key, {})
-        level[last] = _plain(values[name])
+        level[last] = to_plain(values[name])
     return out
 
 
@@ -99,13 +96,10 @@ def main(args=None):
     opts = parse_node_args(parser, argv)
     if opts.verb == 'get' and not opts.name:
         parser.error('get needs the parameter name: param get NODE NAME')
-    fqn = opts.node if opts.node.startswith('/') else f'/{opts.node}'
-    import rclpy
+    fqn = absolute(opts.node)
     import yaml
     with session(argv) as stop:
-        node = rclpy.create_node('param_client', start_parameter_services=False)
-        executor = make_executor()
-        executor.add_node(node)
+        node, executor = tool_node('param_client')
         try:
             client = _Client(node, executor, fqn, time.monotonic() + opts.timeout, stop)
             if opts.verb == 'get':
@@ -115,7 +109,7 @@ def main(args=None):
                 values = client.values([opts.name])
                 if values is None:
                     return 1
-                print(yaml.safe_dump(_plain(values[opts.name]), default_flow_style=True).strip()
+                print(yaml.safe_dump(to_plain(values[opts.name]), default_flow_style=True).strip()
                       .removesuffix('...').strip())
                 return 0
             names = client.names()

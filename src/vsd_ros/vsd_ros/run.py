@@ -69,6 +69,20 @@ def make_executor(context=None):
     return EventsExecutor(context=context)
 
 
+def tool_node(name):
+    """``(node, executor)`` of a command-line tool (echo, param) inside :func:`session`: a node
+    without parameter services of its own, on the vsd executor."""
+    node = rclpy.create_node(name, start_parameter_services=False)
+    executor = make_executor()
+    executor.add_node(node)
+    return node, executor
+
+
+def absolute(name):
+    """A topic or node name in the root namespace: ``sim/status`` -> ``/sim/status``."""
+    return name if name.startswith('/') else f'/{name}'
+
+
 def spin_forever(executor, context=None, stop=None):
     """Run `executor` until `stop` (a `vsd_ros.signals.StopRequest`: SIGINT/SIGTERM) is set,
     or the context shuts down; each check falls between two executor turns."""

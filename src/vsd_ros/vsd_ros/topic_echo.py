@@ -17,7 +17,7 @@ import time
 
 from vsd_ros import qos
 from vsd_ros.interfaces import message_class
-from vsd_ros.run import make_executor, parse_node_args, session
+from vsd_ros.run import absolute, parse_node_args, session, tool_node
 
 DEPTH = 100
 
@@ -59,12 +59,10 @@ def main(args=None):
         parser.error('--count must be >= 1')
     if opts.timeout < 0:
         parser.error('--timeout must be >= 0')
-    topic = opts.topic if opts.topic.startswith('/') else f'/{opts.topic}'
+    topic = absolute(opts.topic)
     import rclpy
     with session(argv) as stop:
-        node = rclpy.create_node('echo', start_parameter_services=False)
-        executor = make_executor()
-        executor.add_node(node)
+        node, executor = tool_node('echo')
         deadline = time.monotonic() + opts.timeout if opts.timeout > 0 else float('inf')
         printed = []
 
