@@ -429,6 +429,9 @@ def test_stamp_gaps_learns_the_period_and_ignores_irregular_topics():
     for k in [*range(0, 100), *range(103, 200)]:
         g(k * 1_000_000)
     assert g.period == 1_000_000 and g.gaps == [(99_000_000, 103_000_000, 3)]
+    assert g(200_000_000) is None                      # one period on: no gap
+    assert g(202_000_000) == (200_000_000, 202_000_000, 1)   # exactly one message missing
+    assert g(203_000_000) is None and g.missing == 4
     for k in range(5):                  # time goes back (a new sim): learn again, no gap
         assert g(k * 1_000_000) is None
     irregular = StampGaps()
