@@ -88,8 +88,8 @@ def test_controller_state_encoder_matches_the_message_object(context, orientatio
         xi = quaternion.from_matrix(R)
         out = node.law.compute(q, RNG.normal(size=7), x - 0.02, xi)
         expected = node._state_message(wire.Stamp(5, 6), x - 0.02, xi, out)
-        data = node._state_encoder.encode(5, 6, orientation_error, False, x - 0.02, xi, out,
-                                          node._jacobian_condition(out))
+        data = node._state_encoder.encode(5, 6, orientation_error, False, x - 0.02, xi, node.law.out,
+                                          node._jacobian_condition(out.jacobian_condition))
         assert len(data) == len(serialize_message(expected))
         got = deserialize_message(data, ControllerState)
         assert got == expected and got.header.frame_id == BASE_FRAME

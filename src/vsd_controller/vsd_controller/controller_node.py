@@ -22,6 +22,7 @@ from __future__ import annotations
 import array
 import bisect
 import dataclasses
+import math
 import time
 
 import numpy as np
@@ -39,7 +40,8 @@ from vsd_core.arm import BASE_FRAME, JointOrder
 from vsd_core.latency import Window
 from vsd_core.kinematics import ArmModel
 from vsd_controller import law
-from vsd_controller.law import VsdLaw, config_from_parameters
+from vsd_controller.fast_law import FastLaw
+from vsd_controller.law import config_from_parameters
 from vsd_controller.state_wire import ControllerStateEncoder
 from vsd_ros import params, qos, robot, wire
 from vsd_ros.run import run_node
@@ -139,7 +141,7 @@ class ControllerNode(Node):
     # ---- parameters ------------------------------------------------------------------------
     def _make_law(self, p):
         gains, options = config_from_parameters(p)
-        return VsdLaw(self.arm_model, gains, options)
+        return FastLaw(self.arm_model, gains, options)   # the compiled Eq. (22), VsdLaw's results
 
     def _on_set_parameters(self, changes):
         new, reason = params.update(self.specs, self.p, changes)
@@ -216,11 +218,13 @@ class ControllerNode(Node):
         if len(msg.position) != n or len(msg.velocity) != n:
             raise ValueError(f'expected {n} positions and velocities, got '
                              f'{len(msg.position)} and {len(msg.velocity)}')
-        q = np.asarray(msg.position, dtype=float)
-        qdot = np.asarray(msg.velocity, dtype=float)
+        q, qdot = msg.position, msg.velocity     # sequences of floats: the law reads them as they are
         if index is not None:
-            q, qdot = q[index], qdot[index]
-        if not (np.isfinite(q).all() and np.isfinite(qdot).all()):   # methods: 1 kHz path
+            q = np.asarray(q, dtype=float)[index]
+            qdot = np.asarray(qdot, dtype=float)[index]
+        # One sum per state (1 kHz path): NaN or Inf anywhere makes it non-finite; only then
+        # (or on an overflow of finite values, which the law refuses itself) is each looked at.
+        if not math.isfinite(sum(q) + sum(qdot)) and not all(map(math.isfinite, [*q, *qdot])):
             raise ValueError('non-finite position or velocity')
         return ns, q, qdot
 
@@ -293,7 +297,7 @@ class ControllerNode(Node):
         else:
             x_d, xi_d = self._active
         try:
-            out = self.law.compute(q, qdot, x_d, xi_d)
+            values = self.law.evaluate(q, qdot, x_d, xi_d)   # into the law's buffer, no allocation
         except ValueError as e:      # defence in depth: the law never returns NaN torque
             self.counts['rejected_states'] += 1
             self._warn('law', f'no command for t = {ns * 1e-9:.6f} s: {e}')
@@ -301,10 +305,11 @@ class ControllerNode(Node):
         self._last_ns = ns
         self.counts['answered'] += 1
         stamp = msg.header.stamp
-        self._cmd_pub.publish(self._cmd_encoder.encode(stamp.sec, stamp.nanosec, out.tau.tolist()))
+        self._cmd_pub.publish(self._cmd_encoder.encode(stamp.sec, stamp.nanosec,
+                                                       self.law.views['tau'].tolist()))
         if (self.counts['answered'] - 1) % self.p['state_decimation'] == 0:
             self.counts['states_published'] += 1
-            self._publish_state(stamp, x_d, xi_d, out)
+            self._publish_state(stamp, x_d, xi_d, values)
         return True
 
     def _publish_status(self):
@@ -323,16 +328,18 @@ class ControllerNode(Node):
         m.stale = self._stale
         self._status_pub.publish(m)
 
-    def _publish_state(self, stamp, x_d, xi_d, out):
+    def _publish_state(self, stamp, x_d, xi_d, values):
+        """Publish ~/state from the law's buffer `values` (FastLaw.out)."""
         if self._state_encoder is None:
-            self._state_pub.publish(self._state_message(stamp, x_d, xi_d, out))
+            self._state_pub.publish(self._state_message(stamp, x_d, xi_d, self.law.output()))
             return
         self._state_pub.publish(self._state_encoder.encode(
             stamp.sec, stamp.nanosec, self.p['orientation_error'], self._active is not None,
-            x_d, xi_d, out, self._jacobian_condition(out)))
+            x_d, xi_d, values, self._jacobian_condition(self.law.views['jacobian_condition'][0])))
 
-    def _jacobian_condition(self, out):
-        return float(out.jacobian_condition) if self.law.options.orientation_error == 'euler_zyx' else 0.0
+    def _jacobian_condition(self, condition):
+        """cond(Ja) as published: the law's in euler_zyx mode, 0 (not NaN) in quaternion mode."""
+        return float(condition) if self.law.options.orientation_error == 'euler_zyx' else 0.0
 
     def _checked_state_encoder(self):
         """The bytes encoder if it gives the message the object path gives, else None."""
@@ -343,8 +350,8 @@ class ControllerNode(Node):
         out = self.law.compute(q, np.linspace(-0.1, 0.1, len(q)), x + 0.01, xi)
         stamp = wire.Stamp(1, 2)
         expected = self._state_message(stamp, x + 0.01, xi, out)
-        data = encoder.encode(1, 2, self.p['orientation_error'], False, x + 0.01, xi, out,
-                              self._jacobian_condition(out))
+        data = encoder.encode(1, 2, self.p['orientation_error'], False, x + 0.01, xi, self.law.out,
+                              self._jacobian_condition(out.jacobian_condition))
         if deserialize_message(data, ControllerState) == expected:
             return encoder
         self.get_logger().warning('ControllerState layout differs from vsd_controller.state_wire\'s encoder: '
@@ -369,7 +376,7 @@ class ControllerNode(Node):
         _set_vec(m.euler_zxy, out.euler_zxy)
         _set_vec(m.euler_zyx, out.euler_zyx)
         _set_vec(m.e_phi, out.e_phi)
-        m.jacobian_condition = self._jacobian_condition(out)
+        m.jacobian_condition = self._jacobian_condition(out.jacobian_condition)
         m.energy = float(out.E)
         m.kinetic_energy = float(out.kinetic)
         m.position_potential = float(out.position_potential)
