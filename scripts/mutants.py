@@ -33,6 +33,7 @@ import re
 import shutil
 import subprocess
 import sys
+import sysconfig
 import tempfile
 import time
 from pathlib import Path
@@ -79,11 +80,30 @@ def load(path=LIST):
 
 
 def install_path(root, rel):
-    """`src/<pkg>/<pkg>/mod.py` -> its copy in `<root>/ros2_ws/install/<pkg>/lib/.../<pkg>/mod.py`."""
+    """`src/<pkg>/<pkg>/mod.py` -> its copy in `<root>/ros2_ws/install/<pkg>/lib/.../<pkg>/mod.py`;
+    a C extension's `src/<pkg>/<pkg>/_mod.c` -> the installed `_mod.<abi>.so` built from it."""
     parts = Path(rel).parts
     if len(parts) < 4 or parts[0] != 'src' or parts[1] != parts[2]:
         raise ListError(f'{rel}: not a module of an ament_python package (src/<pkg>/<pkg>/...)')
-    return root / 'ros2_ws' / 'install' / parts[1] / PY_SITE / Path(*parts[2:])
+    path = root / 'ros2_ws' / 'install' / parts[1] / PY_SITE / Path(*parts[2:])
+    if path.suffix == '.c':
+        path = path.with_name(path.stem + sysconfig.get_config_var('EXT_SUFFIX'))
+    return path
+
+
+def build_extension(root, rel, target):
+    """Compile the package of the C file `rel` (its setup.py's ext_modules) in the scratch
+    copy `root` and put the extension built from `rel` at `target` (its installed path).
+    Raises ListError with the compiler's message if it does not compile."""
+    pkg_dir = root / Path(rel).parts[0] / Path(rel).parts[1]
+    with tempfile.TemporaryDirectory(prefix='vsd-mutant-build-') as tmp:
+        r = subprocess.run([sys.executable, 'setup.py', '-q', 'build_ext', '--build-lib', tmp,
+                            '--build-temp', os.path.join(tmp, 'temp')], cwd=pkg_dir,
+                           capture_output=True, text=True, env=child_env())
+        built = Path(tmp) / target.relative_to(target.parents[1])
+        if r.returncode != 0 or not built.is_file():
+            raise ListError(f'{rel}: the mutant does not compile: {(r.stderr or r.stdout).strip()[-400:]}')
+        shutil.copy2(built, target)
 
 
 def check(entries, root=ROOT, installed=True):
@@ -105,7 +125,8 @@ def check(entries, root=ROOT, installed=True):
             problems.append(f"{e['id']}: replace equals find")
         mutated = text.replace(e['find'], e['replace'])
         try:
-            compile(mutated, str(path), 'exec')
+            if path.suffix == '.py':
+                compile(mutated, str(path), 'exec')
         except SyntaxError as exc:
             problems.append(f"{e['id']}: the mutant does not compile: {exc}")
         if installed:
@@ -114,7 +135,11 @@ def check(entries, root=ROOT, installed=True):
             except ListError as exc:
                 problems.append(f"{e['id']}: {exc}")
                 continue
-            if not copy.is_file() or copy.read_text(encoding='utf-8') != text:
+            if path.suffix == '.c':      # compiled when the mutant is applied
+                if not copy.is_file() or copy.stat().st_mtime < path.stat().st_mtime:
+                    problems.append(f"{e['id']}: {copy.relative_to(root)} is missing or older than "
+                                    f"{e['file']}: run make setup first")
+            elif not copy.is_file() or copy.read_text(encoding='utf-8') != text:
                 problems.append(f"{e['id']}: {copy.relative_to(root)} differs from {e['file']}: "
                                 'run make setup first')
         for test in e['tests']:
@@ -180,14 +205,30 @@ def run_tests(scratch, tests, timeout):
 
 
 class Mutant:
-    """Applies one entry to the scratch copy (src file and its installed copy) and undoes it."""
+    """Applies one entry to the scratch copy (src file and its installed copy) and undoes it.
+    A C file's mutant is compiled into the scratch install's extension (and undone by
+    restoring the extension's bytes)."""
 
     def __init__(self, scratch, entry):
         self.entry = entry
+        self.scratch = scratch
         self.paths = [scratch / entry['file'], install_path(scratch, entry['file'])]
         self.saved = []
 
     def __enter__(self):
+        if self.paths[0].suffix == '.c':
+            src, ext = self.paths
+            text = src.read_text(encoding='utf-8')
+            self.saved = [(src, text, src.stat())]
+            self.binary = (ext, ext.read_bytes(), ext.stat())
+            src.write_text(text.replace(self.entry['find'], self.entry['replace']), encoding='utf-8')
+            try:
+                build_extension(self.scratch, self.entry['file'], ext)
+            except ListError:
+                self.__exit__()
+                raise
+            return self
+        self.binary = None
         for p in self.paths:
             text, st = p.read_text(encoding='utf-8'), p.stat()
             self.saved.append((p, text, st))
@@ -196,6 +237,10 @@ class Mutant:
         return self
 
     def __exit__(self, *exc):
+        if self.binary is not None:
+            ext, data, st = self.binary
+            ext.write_bytes(data)
+            os.utime(ext, ns=(st.st_atime_ns, st.st_mtime_ns))
         for p, text, st in self.saved:
             p.write_text(text, encoding='utf-8')
             os.utime(p, ns=(st.st_atime_ns, st.st_mtime_ns))

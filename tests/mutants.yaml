@@ -149,8 +149,8 @@
 - id: ctl-state-wire-quaternion-order
   what: controller/state bytes carry the pose quaternion as w, x, y, z
   file: src/vsd_controller/vsd_controller/state_wire.py
-  find: "out.x, quaternion.to_xyzw(out.xi), x_d, quaternion.to_xyzw(xi_d)"
-  replace: "out.x, out.xi, x_d, quaternion.to_xyzw(xi_d)"
+  find: "            if term == 'xi':"
+  replace: "            if term == 'w, x, y, z':"
   tests: [tests/test_wire.py::test_controller_state_encoder_matches_the_message_object]
 
 - id: ctl-setpoint-any-frame
@@ -159,6 +159,105 @@
   find: "if msg.header.frame_id != BASE_FRAME:"
   replace: "if not msg.header.frame_id:"
   tests: [tests/test_faults_states.py::test_bad_setpoint_on_the_setpoint_topic_is_rejected]
+
+# ---- the compiled law (vsd_controller/_fastlaw.c, fast_law.py; issue 21) -----------------------
+- id: fast-eps-tilde-sign
+  what: the compiled xi~ = xi_d^* xi with the cross term's sign flipped (xi_d xi^*'s)
+  file: src/vsd_controller/vsd_controller/_fastlaw.c
+  find: "eps[0] = -qw * xd + wd * qx - (yd * qz - zd * qy);"
+  replace: "eps[0] = -qw * xd + wd * qx + (yd * qz - zd * qy);"
+  tests: [src/vsd_controller/test/test_fast_law.py]
+
+- id: fast-eo-desired-frame
+  what: the compiled e_o rotated with R_d^T instead of R_d
+  file: src/vsd_controller/vsd_controller/_fastlaw.c
+  find: "e_o[i] = self->R_d[3 * i] * l[0] + self->R_d[3 * i + 1] * l[1] + self->R_d[3 * i + 2] * l[2];"
+  replace: "e_o[i] = self->R_d[i] * l[0] + self->R_d[3 + i] * l[1] + self->R_d[6 + i] * l[2];"
+  tests: [src/vsd_controller/test/test_fast_law.py]
+
+- id: fast-setpoint-cache-stale
+  what: the compiled law keeps the first set-point's R_d and ZYX angles
+  file: src/vsd_controller/vsd_controller/_fastlaw.c
+  find: "if (!self->have_key || memcmp(self->key, xi_d, sizeof self->key) != 0) {"
+  replace: "if (!self->have_key) {"
+  tests: [src/vsd_controller/test/test_fast_law.py]
+
+- id: fast-xid-not-normalised
+  what: the compiled law uses xi_d as given, not normalised
+  file: src/vsd_controller/vsd_controller/_fastlaw.c
+  find: "for (int i = 0; i < 4; i++) xi_d[i] = xi_d[i] / s;"
+  replace: "(void)s;"
+  tests: [src/vsd_controller/test/test_fast_law.py]
+
+- id: fast-hemisphere
+  what: the compiled from_matrix drops the w >= 0 hemisphere
+  file: src/vsd_controller/vsd_controller/_fastlaw.c
+  find: "if (c[0] < 0.0) nrm = -nrm;   /* the hemisphere w >= 0 */"
+  replace: "(void)0;"
+  tests: [src/vsd_controller/test/test_fast_law.py]
+
+- id: fast-orientation-damping-sign
+  what: the compiled orientation damping co w enters with the wrong sign
+  file: src/vsd_controller/vsd_controller/_fastlaw.c
+  find: "fo[i] = co * w[i] + ko * e_o[i];"
+  replace: "fo[i] = ko * e_o[i] - co * w[i];"
+  tests: [src/vsd_controller/test/test_fast_law.py]
+
+- id: fast-gravity-always
+  what: the compiled law adds g(q) with gravity_compensation off
+  file: src/vsd_controller/vsd_controller/_fastlaw.c
+  find: "tau_g[j] = self->gravity ? self->g[j] : 0.0;"
+  replace: "tau_g[j] = self->g[j];"
+  tests: [src/vsd_controller/test/test_fast_law.py]
+
+- id: fast-saturation-one-sided
+  what: the compiled saturation clips the upper limit only
+  file: src/vsd_controller/vsd_controller/_fastlaw.c
+  find: "double lim = self->limits[j], t = tau[j] > -lim ? tau[j] : -lim;"
+  replace: "double lim = self->limits[j], t = tau[j];"
+  tests: [src/vsd_controller/test/test_fast_law.py]
+
+- id: fast-kinetic-no-half
+  what: the compiled kinetic energy without the 1/2 of Eq. (28)
+  file: src/vsd_controller/vsd_controller/_fastlaw.c
+  find: "kinetic = 0.5 * kinetic;"
+  replace: "kinetic = 1.0 * kinetic;"
+  tests: [src/vsd_controller/test/test_fast_law.py]
+
+- id: fast-dissipation-no-w
+  what: the compiled D without the orientation damping's co |w|^2
+  file: src/vsd_controller/vsd_controller/_fastlaw.c
+  find: "+ co * (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);      /* Eq. (25b) */"
+  replace: ";"
+  tests: [src/vsd_controller/test/test_fast_law.py]
+
+- id: fast-nan-not-refused
+  what: the compiled law takes a NaN joint velocity
+  file: src/vsd_controller/vsd_controller/_fastlaw.c
+  find: "if (!finite_vector(qdot, n)) return PyLong_FromLong(BAD_QDOT);"
+  replace: ""
+  tests: [src/vsd_controller/test/test_fast_law.py]
+
+- id: fast-euler-compiled
+  what: the Euler baseline sent to the kernel, which evaluates the quaternion law
+  file: src/vsd_controller/vsd_controller/fast_law.py
+  find: "return options.orientation_error == 'quaternion' and options.posture_gain == 0.0"
+  replace: "return options.posture_gain == 0.0"
+  tests: [src/vsd_controller/test/test_fast_law.py]
+
+- id: wire-setpoint-never-written
+  what: controller/state bytes keep the first set-point after it changed
+  file: src/vsd_controller/vsd_controller/state_wire.py
+  find: "if last is None or last[0] is not x_d or last[1] is not xi_d:"
+  replace: "if last is None:"
+  tests: [tests/test_wire.py]
+
+- id: ctl-nan-state-answered
+  what: the controller's one-sum finiteness check of a joint state never refuses
+  file: src/vsd_controller/vsd_controller/controller_node.py
+  find: "if not math.isfinite(sum(q) + sum(qdot)) and not all(map(math.isfinite, [*q, *qdot])):"
+  replace: "if False:"
+  tests: [tests/test_faults_states.py]
 
 # ---- the goal node ----------------------------------------------------------------------------
 - id: goal-world-rotation-transposed

@@ -18,6 +18,7 @@
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #include <math.h>
+#include <stdint.h>
 #include <string.h>
 #include <mujoco/mujoco.h>
 
@@ -351,6 +352,47 @@ static PyObject *Kernel_size(Kernel *self, void *closure)
     return PyLong_FromSsize_t(self->size);
 }
 
+/* scatter(dst, src, pairs): for each (byte offset, index) row of pairs (int64, shape (k, 2)),
+ * the float64 src[index] into dst at that offset (any alignment: the message bytes of
+ * vsd_controller.state_wire). */
+static PyObject *scatter(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != 3) { PyErr_SetString(PyExc_TypeError, "scatter(dst, src, pairs)"); return NULL; }
+    Py_buffer dst, src, pairs;
+    if (PyObject_GetBuffer(args[0], &dst, PyBUF_WRITABLE | PyBUF_C_CONTIGUOUS) < 0) return NULL;
+    if (PyObject_GetBuffer(args[1], &src, PyBUF_FORMAT | PyBUF_C_CONTIGUOUS) < 0) {
+        PyBuffer_Release(&dst);
+        return NULL;
+    }
+    if (PyObject_GetBuffer(args[2], &pairs, PyBUF_FORMAT | PyBUF_C_CONTIGUOUS) < 0) {
+        PyBuffer_Release(&dst); PyBuffer_Release(&src);
+        return NULL;
+    }
+    const char *error = NULL;
+    if (src.format == NULL || strcmp(src.format, "d") != 0) error = "src must be float64";
+    else if (pairs.itemsize != 8 || pairs.format == NULL || strchr("lq", pairs.format[0]) == NULL
+             || pairs.format[1] != 0 || pairs.len % 16)
+        error = "pairs must be int64 of shape (k, 2)";
+    else {
+        const int64_t *p = (const int64_t *)pairs.buf;
+        Py_ssize_t k = pairs.len / 16, nsrc = src.len / 8;
+        for (Py_ssize_t i = 0; i < k && error == NULL; i++)
+            if (p[2 * i] < 0 || p[2 * i] + 8 > dst.len || p[2 * i + 1] < 0 || p[2 * i + 1] >= nsrc)
+                error = "pairs out of range";
+        for (Py_ssize_t i = 0; i < k && error == NULL; i++)
+            memcpy((char *)dst.buf + p[2 * i], (const double *)src.buf + p[2 * i + 1], 8);
+    }
+    PyBuffer_Release(&dst); PyBuffer_Release(&src); PyBuffer_Release(&pairs);
+    if (error) { PyErr_SetString(PyExc_ValueError, error); return NULL; }
+    Py_RETURN_NONE;
+}
+
+static PyMethodDef module_methods[] = {
+    {"scatter", (PyCFunction)(void (*)(void))scatter, METH_FASTCALL,
+     "scatter(dst, src, pairs): src[index] (float64) into dst at byte offset, per (offset, index) row."},
+    {NULL, NULL, 0, NULL},
+};
+
 static PyMethodDef Kernel_methods[] = {
     {"compute", (PyCFunction)(void (*)(void))Kernel_compute, METH_FASTCALL,
      "compute(q, qdot, x_d, xi_d, out) -> 0, or the code of the bad argument."},
@@ -376,7 +418,8 @@ static PyTypeObject KernelType = {
 };
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_fastlaw",
-                                    "Eq. (22) compiled (see vsd_controller.fast_law).", -1, NULL};
+                                    "Eq. (22) compiled (see vsd_controller.fast_law).", -1,
+                                    module_methods};
 
 PyMODINIT_FUNC PyInit__fastlaw(void)
 {

@@ -3,13 +3,13 @@
 Filling the ~80 fields of the message object and rclpy's conversion of it to C cost more per
 step than the control law. Here the message is one preallocated ``bytearray`` (its strings and
 lengths written once, from the layout of the message definition, :func:`vsd_ros.wire.layout`,
-the layout the bag analysis reads the topic with); per state the law's values are scattered
-into it by one index table (:data:`FIELDS` says which message field takes which law term) and
-the stamp and flags are set: a few numpy calls and one ``bytes`` copy. Every float64 of the
-message lies at the same offset modulo 8 (XCDR1 aligns them to 8 from the payload's start),
-so one float64 view of the bytearray reaches all of them. The controller node checks this
-encoder against rclpy's serialization of the same message at start-up and falls back to
-message objects if the two ever differ (e.g. after a field is added).
+the layout the bag analysis reads the topic with); per state one call of the compiled
+``vsd_controller._fastlaw.scatter`` copies the law's values into it by a table of (byte
+offset, law index) pairs (:data:`FIELDS` says which message field takes which law term), then
+the stamp and flags are set and the bytes copied out. The set-point is written only when a new
+one is passed. Without the extension the same table is applied in Python. The controller node
+checks this encoder against rclpy's serialization of the same message at start-up and falls
+back to message objects if the two ever differ (e.g. after a field is added).
 """
 from __future__ import annotations
 
@@ -18,6 +18,7 @@ import struct
 import numpy as np
 
 from vsd_controller import fast_law
+from vsd_controller.fast_law import _fastlaw
 from vsd_core import quaternion
 from vsd_ros import wire
 
@@ -39,10 +40,11 @@ FIELDS = (
 )
 _XYZ, _XYZW = ('x', 'y', 'z'), ('x', 'y', 'z', 'w')
 _STAMP = struct.Struct('<iI')
+_F8 = struct.Struct('<d')
 
 
 class _Message:
-    """The bytes of one layout (one orientation_error string) and its index tables."""
+    """The bytes of one layout (one orientation_error string) and its offset tables."""
 
     def __init__(self, frame_id, n, orientation_error):
         layout = wire.layout(CONTROLLER_STATE, strings={
@@ -50,43 +52,37 @@ class _Message:
             lengths={term: n for term in TORQUE_TERMS})
         self.buffer = bytearray(layout.packer([]).pack())   # strings and lengths, zeros elsewhere
         fields = layout.fields
-        first = fields['pose.position.x'][0]
-        self.f8 = np.frombuffer(self.buffer, '<f8', offset=first % 8,
-                                count=(len(self.buffer) - first % 8) // 8)
 
-        def index(path):
-            off, dtype, shape = fields[path]
-            if dtype != '<f8' or off % 8 != first % 8:
-                raise ValueError(f'{CONTROLLER_STATE}.{path} is not an aligned float64')
-            return (off - first % 8) // 8
-
-        def indices(path, length):
-            if path in fields and fields[path][2]:          # a float64[] of the arm's length
-                start = index(path)
-                return list(range(start, start + length))
-            parts = _XYZW if length == 4 else _XYZ if length == 3 else None
-            return [index(f'{path}.{c}') for c in parts] if parts else [index(path)]
+        def offsets(path, length):
+            """Byte offsets of the float64 field `path` (an array, a scalar, or a vector's or
+            quaternion's x, y, z(, w) for `length` 3 (4))."""
+            if path in fields:
+                off, dtype, shape = fields[path]
+                names = [path]
+                offs = [off + 8 * i for i in range(shape[0])] if shape else [off]
+            else:
+                names = [f'{path}.{c}' for c in (_XYZW if length == 4 else _XYZ)]
+                offs = [fields[name][0] for name in names]
+            if any(fields[name][1] != '<f8' for name in names) or len(offs) != length:
+                raise ValueError(f'{CONTROLLER_STATE}.{path} is not float64[{length}]')
+            return offs
 
         law = fast_law.slices(n)
-        dst, src = [], []
+        pairs = []
         for path, term in FIELDS:
             s = law[term]
             terms = list(range(s.start, s.stop))
             if term == 'xi':
                 terms = [int(i) for i in quaternion.to_xyzw(np.array(terms, dtype=float))]
-            dst += indices(path, len(terms))
-            src += terms
-        self.src, self.dst = np.array(src, dtype=np.intp), np.array(dst, dtype=np.intp)
-        self.values = np.zeros(len(src))
-        self.x_d = indices('setpoint.position', 3)[0]
-        self.xi_d = np.array(indices('setpoint.orientation', 4), dtype=np.intp)
-        self.xyzw = np.zeros(4)
-        self.xyzw_of = np.array([int(i) for i in quaternion.to_xyzw(np.arange(4.0))], dtype=np.intp)
-        self.jacobian_condition = index('jacobian_condition')
+            pairs += zip(offsets(path, len(terms)), terms)
+        self.pairs = np.array(pairs, dtype=np.int64)
+        self.setpoint = offsets('setpoint.position', 3) + offsets('setpoint.orientation', 4)
+        self.last_setpoint = None
+        self.jacobian_condition = offsets('jacobian_condition', 1)[0]
+        self.stamp = fields['header.stamp.sec'][0]
         self.setpoint_active = fields['setpoint_active'][0]
         self.saturated = fields['saturated'][0]
         self.saturated_at = law['saturated'].start
-        self.stamp = fields['header.stamp.sec'][0]
 
 
 class ControllerStateEncoder:
@@ -107,19 +103,24 @@ class ControllerStateEncoder:
                jacobian_condition):
         """Bytes of the state answering the joint state stamped (sec, nanosec).
 
-        ``x_d`` (3,) m and ``xi_d`` (4,) [w, x, y, z]: the set-point in use; ``values``: the
-        law's buffer (:attr:`vsd_controller.fast_law.FastLaw.out`); ``jacobian_condition``
-        as published.
+        ``x_d`` (3,) m and ``xi_d`` (4,) [w, x, y, z]: the set-point in use (written when other
+        objects than the last call's are passed: pass new arrays, do not change them in
+        place); ``values``: the law's buffer (:attr:`vsd_controller.fast_law.FastLaw.out`);
+        ``jacobian_condition`` as published.
         """
         m = self._message(orientation_error)
-        f8 = m.f8
-        np.take(values, m.src, out=m.values)
-        f8[m.dst] = m.values
-        f8[m.x_d:m.x_d + 3] = x_d
-        np.take(xi_d, m.xyzw_of, out=m.xyzw)
-        f8[m.xi_d] = m.xyzw
-        f8[m.jacobian_condition] = jacobian_condition
         buffer = m.buffer
+        last = m.last_setpoint
+        if last is None or last[0] is not x_d or last[1] is not xi_d:
+            for off, v in zip(m.setpoint, [*x_d, *quaternion.to_xyzw(xi_d)]):
+                _F8.pack_into(buffer, off, v)
+            m.last_setpoint = (x_d, xi_d)
+        if _fastlaw is not None:
+            _fastlaw.scatter(buffer, values, m.pairs)
+        else:
+            for off, i in m.pairs.tolist():
+                _F8.pack_into(buffer, off, values[i])
+        _F8.pack_into(buffer, m.jacobian_condition, jacobian_condition)
         _STAMP.pack_into(buffer, m.stamp, sec, nanosec)
         buffer[m.setpoint_active] = 1 if setpoint_active else 0
         buffer[m.saturated] = 1 if values[m.saturated_at] else 0
