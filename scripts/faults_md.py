@@ -46,6 +46,7 @@ texts = {'unknown-names': 'unknown joint names', 'missing-joint': 'a joint missi
          'out-of-order-stamp': 'out-of-order stamp (older than the last answered)'}
 for k, (_, reason) in S.BAD_STATES.items():
     row(A, texts[k], KEEP + f" (reason '{reason}')", tid('states', 'test_bad_state_is_rejected_and_the_next_good_one_answered', k))
+row(A, 'the compiled law (C extension `vsd_controller._fastlaw`) not built', "the controller runs the numpy reference law: WARN once at start-up 'the compiled law vsd_controller._fastlaw is not built (…): Eq. (22) runs in numpy, same torques …'; every command bit-identical to the reference's", tid('states', 'test_without_the_compiled_law_the_controller_warns_and_gives_the_reference_torque'))
 row(A, 'joints in another order (shuffled, reversed, back)', 'reordered by name, not rejected: the command is bit-identical to the one for the ordered state', tid('states', 'test_joints_in_another_order_are_reordered'))
 for p, case in (('nan-position', 'NaN position'), ('world-frame', "frame 'world'"), ('zero-quaternion', 'zero quaternion')):
     row(A, f'set-point with {case} published straight on `setpoint` (bypassing the goal node)', 'the controller rejects it too (ERROR `setpoint rejected`), keeps the active set-point (a good one sent before); same torque as before', tid('states', 'test_bad_setpoint_on_the_setpoint_topic_is_rejected', p))

@@ -66,6 +66,34 @@ def ctl(context, executor, spin, collector):
     node.destroy_node()
 
 
+@pytest.fixture
+def no_compiled_law(monkeypatch):
+    """The state of a tree whose C extension vsd_controller._fastlaw did not build."""
+    from vsd_controller import fast_law
+    monkeypatch.setattr(fast_law, '_fastlaw', None)
+    monkeypatch.setattr(fast_law, 'BUILD_ERROR', "No module named 'vsd_controller._fastlaw'")
+    monkeypatch.setattr(fast_law, '_warned', [])
+
+
+@pytest.mark.filterwarnings('ignore:vsd_controller._fastlaw is not built')
+def test_without_the_compiled_law_the_controller_warns_and_gives_the_reference_torque(capfd, no_compiled_law, ctl):
+    """The extension missing: said once on the log at start-up, and every command is the numpy
+    reference law's, bit for bit (the hold pose: the first state's)."""
+    from vsd_core import quaternion
+    from vsd_core.kinematics import ArmModel
+    from vsd_controller.law import VsdLaw
+    node = ctl.controller
+    assert not node.law.compiled
+    got = [ctl.send(joint_state(ms, Q0 + 0.01 * ms, QD0)) for ms in (1, 2, 3)]
+    err = capfd.readouterr().err
+    assert err.count('vsd_controller._fastlaw is not built') == 1 and 'runs in numpy' in err, err
+    ref = VsdLaw(ArmModel(model=node.arm.model), node.law.gains, node.law.options)
+    x, R = ArmModel(model=node.arm.model).forward(Q0 + 0.01)
+    for ms, cmd in zip((1, 2, 3), got):
+        tau = ref.compute(Q0 + 0.01 * ms, QD0, x, quaternion.from_matrix(R)).tau
+        assert np.array_equal(np.array(cmd.effort), tau)
+
+
 def _reordered(ms, order):
     return joint_state(ms, Q0[order], QD0[order], [NAMES[i] for i in order])
 

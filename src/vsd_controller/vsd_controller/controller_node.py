@@ -40,6 +40,7 @@ from vsd_core.arm import BASE_FRAME, JointOrder
 from vsd_core.latency import Window
 from vsd_core.kinematics import ArmModel
 from vsd_controller import law
+from vsd_controller import fast_law
 from vsd_controller.fast_law import FastLaw
 from vsd_controller.law import config_from_parameters
 from vsd_controller.state_wire import ControllerStateEncoder
@@ -92,6 +93,10 @@ class ControllerNode(Node):
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.arm_model = ArmModel(model=self.arm.model)   # the law's; also the hold pose's FK
         self.law = self._make_law(self.p)
+        if fast_law.BUILD_ERROR is not None:
+            self.get_logger().warning(
+                f'the compiled law vsd_controller._fastlaw is not built ({fast_law.BUILD_ERROR}): '
+                'Eq. (22) runs in numpy, same torques, ~10x the compute per state; run `make setup`')
 
         # state names -> the arm's order; a joint_states with more joints (a gripper's fingers)
         # gives the arm's by name, one without all of them (another arm) is refused.
