@@ -2,7 +2,9 @@
 
 :class:`ArmModel` owns its own ``MjModel``/``MjData``, separate from any simulator, and
 evaluates only what the law needs (``mj_kinematics``, ``mj_comPos``, ``mj_jacSite``,
-``mj_rne``, ``mj_crb``) into preallocated arrays: this is the 1 kHz hot path.
+``mj_rne``, ``mj_crb``) into preallocated arrays. The controller's 1 kHz path makes the same
+calls on the same ``MjModel``/``MjData`` from C (``vsd_controller._fastlaw``); this class is
+the readable reference its tests hold it to, and serves the goal node, IK and the runner.
 """
 
 import math
