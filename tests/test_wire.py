@@ -118,3 +118,37 @@ def test_header_stamp_reads_the_stamp_rclpy_wrote(frame):
     assert wire.header_stamp(wire.JointStateEncoder(JOINT_NAMES).encode(ns, [0.0] * 7, [0.0] * 7, [0.0] * 7)) == (7, 3_000_000)
     assert wire.header_stamp(b'\x00\x01\x00\x00\x01') is None          # too short
     assert wire.header_stamp(b'\x07' * 16) is None                      # not CDR
+
+
+@pytest.mark.parametrize('orientation_error', ['quaternion', 'euler_zyx'])
+def test_controller_state_bytes_follow_every_state(context, orientation_error):
+    """The preallocated ControllerState of state_wire, encoded for successive random states
+    (saturated or not, set-point active or not, the set-point changing or the same objects):
+    each time the message the object path builds from the same law output, so no value of an
+    earlier state survives in the reused bytes."""
+    from rclpy.parameter import Parameter
+    from vsd_controller.controller_node import ControllerNode
+    node = ControllerNode(context=context, parameter_overrides=[
+        Parameter('orientation_error', value=orientation_error)])
+    try:
+        rng = np.random.default_rng(11)
+        x, R = node.arm_model.forward(node.arm_model.home)
+        setpoint = (x + 0.02, quaternion.from_matrix(R))
+        saturated = set()
+        for k in range(30):
+            if k % 7 == 0:        # a new set-point (new objects); otherwise the same ones
+                xi = quaternion.normalize(rng.normal(size=4))
+                setpoint = (rng.uniform(-0.3, 0.3, 3), xi)
+            q = node.arm_model.home + rng.normal(scale=0.5, size=7)
+            values = node.law.evaluate(q, rng.normal(scale=2.0 * (k % 2), size=7), *setpoint)
+            out = node.law.output()
+            saturated.add(out.saturated)
+            stamp = wire.Stamp(k, 1000 * k)
+            node._active = setpoint if k % 3 else None
+            expected = node._state_message(stamp, *setpoint, out)
+            data = node._state_encoder.encode(k, 1000 * k, orientation_error, node._active is not None,
+                                              *setpoint, values, node._jacobian_condition(out.jacobian_condition))
+            assert deserialize_message(data, ControllerState) == expected, k
+        assert saturated == {True, False}
+    finally:
+        node.destroy_node()
