@@ -152,3 +152,22 @@ def test_controller_state_bytes_follow_every_state(context, orientation_error):
         assert saturated == {True, False}
     finally:
         node.destroy_node()
+
+
+def test_controller_state_without_the_extension_is_the_same_bytes(context, monkeypatch):
+    """state_wire's Python path (the extension not built) writes the bytes the compiled
+    scatter writes."""
+    from vsd_controller import state_wire
+    from vsd_controller.controller_node import ControllerNode
+    node = ControllerNode(context=context)
+    try:
+        q = node.arm_model.home + 0.2
+        x, R = node.arm_model.forward(q)
+        setpoint = (x - 0.03, quaternion.from_matrix(R))
+        values = node.law.evaluate(q, RNG.normal(size=7), *setpoint)
+        args = (7, 8, 'quaternion', True, *setpoint, values, 0.0)
+        compiled = state_wire.ControllerStateEncoder(BASE_FRAME, 7).encode(*args)
+        monkeypatch.setattr(state_wire, '_fastlaw', None)
+        assert state_wire.ControllerStateEncoder(BASE_FRAME, 7).encode(*args) == compiled
+    finally:
+        node.destroy_node()
