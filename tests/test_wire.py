@@ -88,8 +88,8 @@ def test_controller_state_encoder_matches_the_message_object(context, orientatio
         xi = quaternion.from_matrix(R)
         out = node.law.compute(q, RNG.normal(size=7), x - 0.02, xi)
         expected = node._state_message(wire.Stamp(5, 6), x - 0.02, xi, out)
-        data = node._state_encoder.encode(5, 6, orientation_error, False, x - 0.02, xi, out,
-                                          node._jacobian_condition(out))
+        data = node._state_encoder.encode(5, 6, orientation_error, False, x - 0.02, xi, node.law.out,
+                                          node._jacobian_condition(out.jacobian_condition))
         assert len(data) == len(serialize_message(expected))
         got = deserialize_message(data, ControllerState)
         assert got == expected and got.header.frame_id == BASE_FRAME
@@ -118,3 +118,56 @@ def test_header_stamp_reads_the_stamp_rclpy_wrote(frame):
     assert wire.header_stamp(wire.JointStateEncoder(JOINT_NAMES).encode(ns, [0.0] * 7, [0.0] * 7, [0.0] * 7)) == (7, 3_000_000)
     assert wire.header_stamp(b'\x00\x01\x00\x00\x01') is None          # too short
     assert wire.header_stamp(b'\x07' * 16) is None                      # not CDR
+
+
+@pytest.mark.parametrize('orientation_error', ['quaternion', 'euler_zyx'])
+def test_controller_state_bytes_follow_every_state(context, orientation_error):
+    """The preallocated ControllerState of state_wire, encoded for successive random states
+    (saturated or not, set-point active or not, the set-point changing or the same objects):
+    each time the message the object path builds from the same law output, so no value of an
+    earlier state survives in the reused bytes."""
+    from rclpy.parameter import Parameter
+    from vsd_controller.controller_node import ControllerNode
+    node = ControllerNode(context=context, parameter_overrides=[
+        Parameter('orientation_error', value=orientation_error)])
+    try:
+        rng = np.random.default_rng(11)
+        x, R = node.arm_model.forward(node.arm_model.home)
+        setpoint = (x + 0.02, quaternion.from_matrix(R))
+        saturated = set()
+        for k in range(30):
+            if k % 7 == 0:        # a new set-point (new objects); otherwise the same ones
+                xi = quaternion.normalize(rng.normal(size=4))
+                setpoint = (rng.uniform(-0.3, 0.3, 3), xi)
+            q = node.arm_model.home + rng.normal(scale=0.5, size=7)
+            values = node.law.evaluate(q, rng.normal(scale=2.0 * (k % 2), size=7), *setpoint)
+            out = node.law.output()
+            saturated.add(out.saturated)
+            stamp = wire.Stamp(k, 1000 * k)
+            node._active = setpoint if k % 3 else None
+            expected = node._state_message(stamp, *setpoint, out)
+            data = node._state_encoder.encode(k, 1000 * k, orientation_error, node._active is not None,
+                                              *setpoint, values, node._jacobian_condition(out.jacobian_condition))
+            assert deserialize_message(data, ControllerState) == expected, k
+        assert saturated == {True, False}
+    finally:
+        node.destroy_node()
+
+
+def test_controller_state_without_the_extension_is_the_same_bytes(context, monkeypatch):
+    """state_wire's Python path (the extension not built) writes the bytes the compiled
+    scatter writes."""
+    from vsd_controller import state_wire
+    from vsd_controller.controller_node import ControllerNode
+    node = ControllerNode(context=context)
+    try:
+        q = node.arm_model.home + 0.2
+        x, R = node.arm_model.forward(q)
+        setpoint = (x - 0.03, quaternion.from_matrix(R))
+        values = node.law.evaluate(q, RNG.normal(size=7), *setpoint)
+        args = (7, 8, 'quaternion', True, *setpoint, values, 0.0)
+        compiled = state_wire.ControllerStateEncoder(BASE_FRAME, 7).encode(*args)
+        monkeypatch.setattr(state_wire, '_fastlaw', None)
+        assert state_wire.ControllerStateEncoder(BASE_FRAME, 7).encode(*args) == compiled
+    finally:
+        node.destroy_node()
