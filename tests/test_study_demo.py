@@ -23,7 +23,8 @@ def test_the_committed_table_is_current(result):
     for r in rows[:: max(1, len(rows) // 3)][:3]:
         point = {n: r[f'p_{n}'] for n in study.parameter_names}
         fresh = trial.run_trial(study, study.scenarios[0], point, int(r['trial']))
-        assert {k: v for k, v in fresh.items() if k != 'wall_s'} == {k: v for k, v in r.items() if k != 'wall_s'}
+        assert ({k: v for k, v in fresh.items() if k not in ('wall_s', 'node')}
+                == {k: v for k, v in r.items() if k not in ('wall_s', 'node')})
 
 
 def test_study_runs_through_the_nodes_agree_with_the_runner(tmp_path, result):

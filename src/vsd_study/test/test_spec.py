@@ -121,3 +121,46 @@ def test_normalised_gains_resolve_to_the_arm_at_the_start(tmp_path):
     assert co / (2 * math.sqrt(ko * 0.05)) == pytest.approx(0.3)
     assert c0 == [0.5] * 7
     assert trial.resolve_gains({}, s.base_params, norm)[:4] == (400.0, 40.0, 40.0, 4.0)
+
+
+# Every way a study gives the gains (docs/STUDY.md, "Normalised coordinates"): the raw gains,
+# a stiffness as kp / ko or as omega_p / omega_o, the other one through ratio = omega_p /
+# omega_o, a damping as cp / co or as zeta_p / zeta_o, C0 as one value for every joint.
+WAYS = {
+    'raw': {'kp': 300.0, 'cp': 30.0, 'ko': 20.0, 'co': 2.0, 'c0': 0.7},
+    'omega_p zeta_p': {'omega_p': 12.0, 'zeta_p': 0.8},
+    'omega_o zeta_o': {'omega_o': 25.0, 'zeta_o': 1.3},
+    'omega_p ratio': {'omega_p': 12.0, 'ratio': 3.0, 'zeta_o': 0.4},
+    'omega_o ratio': {'omega_o': 20.0, 'ratio': 0.5, 'zeta_p': 0.7},
+    'ratio alone': {'ratio': 2.0},
+    'kp zeta_p, ko zeta_o': {'kp': 250.0, 'zeta_p': 0.6, 'ko': 30.0, 'zeta_o': 0.9},
+}
+
+
+@pytest.mark.parametrize('way', sorted(WAYS))
+def test_every_way_to_give_the_gains_meets_the_definitions(tmp_path, way):
+    """The resolved gains give back, through the definitions omega_p = sqrt(kp / m_p), zeta_p =
+    cp / (2 sqrt(kp m_p)), omega_o = sqrt(ko / I_o), zeta_o = co / (2 sqrt(ko I_o)) and ratio =
+    omega_p / omega_o, every number the point gives; what the point leaves out is the base's
+    (vsd.yaml: kp 400, cp 40, ko 40, co 4, C0 0.5). m_p and I_o differ (and are not 1), so a
+    mass used for an inertia shows."""
+    s = spec.load_study(_write(tmp_path, GOOD))
+    m_p, I_o = 2.0, 0.05
+    point = WAYS[way]
+    kp, cp, ko, co, c0 = trial.resolve_gains(point, s.base_params, {'m_p': m_p, 'I_o': I_o})
+    got = {'kp': kp, 'cp': cp, 'ko': ko, 'co': co, 'omega_p': math.sqrt(kp / m_p), 'omega_o': math.sqrt(ko / I_o),
+           'zeta_p': cp / (2 * math.sqrt(kp * m_p)), 'zeta_o': co / (2 * math.sqrt(ko * I_o)),
+           'ratio': math.sqrt(kp / m_p) / math.sqrt(ko / I_o)}
+    for name, value in point.items():
+        if name != 'c0':
+            assert got[name] == pytest.approx(value, rel=1e-12), (name, got)
+    # ratio sets kp when the point gives the orientation's stiffness (or neither), else ko.
+    given_p = bool({'kp', 'omega_p'} & set(point))
+    sets = {'kp': {'kp', 'omega_p'} | (set() if given_p else {'ratio'}),
+            'ko': {'ko', 'omega_o'} | ({'ratio'} if given_p else set()),
+            'cp': {'cp', 'zeta_p'}, 'co': {'co', 'zeta_o'}}
+    base = {'kp': 400.0, 'cp': 40.0, 'ko': 40.0, 'co': 4.0}
+    for gain, names in sets.items():
+        if not names & set(point):
+            assert got[gain] == base[gain], (gain, got)
+    assert c0 == [point.get('c0', 0.5)] * 7

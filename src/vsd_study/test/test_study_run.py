@@ -49,8 +49,8 @@ def _study(tmp_path, doc, name=None):
 
 
 def _numbers(rows):
-    """Rows without the wall-clock column, keyed by trial key."""
-    return {r['key']: {k: v for k, v in r.items() if k != 'wall_s'} for r in rows}
+    """Rows without the wall-clock and node columns, keyed by trial key."""
+    return {r['key']: {k: v for k, v in r.items() if k not in ('wall_s', 'node')} for r in rows}
 
 
 @pytest.fixture(scope='module')

@@ -206,7 +206,7 @@ def _row_summary(row, short=False):
                                        'ratio', 'kp', 'cp', 'ko', 'co', 'c0', 'self_motion_deg')
     out = {k: row.get(k) for k in keys}
     if not short:
-        out['q0'] = [row[f'q0_{i}'] for i in range(1, 8)]
+        out['q0'] = [row[c] for c in sorted((c for c in row if c.startswith('q0_')), key=lambda c: int(c[3:]))]
     return out
 
 
@@ -340,10 +340,30 @@ def _rule_text(d):
     return f"{d['column']} {d['side']} {d['threshold']:.3g}"
 
 
+def wilson_interval(k, n, z=1.96):
+    """95 % (Wilson score) interval of a proportion ``k / n``: (lo, hi), both in [0, 1]."""
+    if n <= 0:
+        return (0.0, 1.0)
+    p = k / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+FEW_TRIALS = 200       # below this many trials answer.md says how little its accuracies mean
+
+
+def _right(acc, n):
+    """``93.1 % right (95 % interval 90.2-95.2 %)``: an accuracy over ``n`` trials."""
+    lo, hi = wilson_interval(round(acc * n), n)
+    return f'{100 * acc:.1f} % right (95 % interval {100 * lo:.0f}-{100 * hi:.0f} %)'
+
+
 def answer_markdown(s, figures_list):
     tau = s['threshold_pct']
     rr = s['region_rule']
-    lines = [f"# Gain study: {Path(s['results']).parent.name}", '',
+    n_lin = s['linear_trials']
+    lines = [f"# Gain study: {s.get('study') or Path(s['results']).parent.name}", '',
              f"{s['trials']} trials ({s['ok']} finished, {s['failed']} failed"
              + (f": {', '.join(f'{k} {v}' for k, v in s['failure_reasons'].items())}" if s['failed'] else '')
              + f"); {s['saturated']} saturated (commanded torque above a limit) are left out of the "
@@ -354,9 +374,13 @@ def answer_markdown(s, figures_list):
     for k in REGIONS:
         lines.append(f"| {REGION_TEXT[k]} | {s['regions'][k]} | {100 * s['regions'][k] / n:.1f} % |")
     lines += ['', f"**Simplest statement** (threshold rules, accuracy over the trials): position overshoots "
-              f"when `{_rule_text(rr['position'])}` ({100 * rr['position']['accuracy']:.1f} % right), orientation "
-              f"overshoots when `{_rule_text(rr['orientation'])}` ({100 * rr['orientation']['accuracy']:.1f} % right); "
-              f"together they give the region of {100 * rr['accuracy']:.1f} % of the trials.", '',
+              f"when `{_rule_text(rr['position'])}` ({_right(rr['position']['accuracy'], n_lin)}), orientation "
+              f"overshoots when `{_rule_text(rr['orientation'])}` ({_right(rr['orientation']['accuracy'], n_lin)}); "
+              f"together they give the region of {100 * rr['accuracy']:.1f} % of the trials."]
+    if n_lin < FEW_TRIALS:
+        lines += ['', f"**Few trials ({n_lin}):** each threshold is fitted to these same trials, so its accuracy "
+                      "here is optimistic and the interval wide; run more trials before relying on a rule."]
+    lines += ['',
               '| column | predicts position overshoot | predicts orientation overshoot |', '| --- | --- | --- |']
     by_col = {d['column']: d for d in s['rules']['orientation']}
     for d in s['rules']['position']:
@@ -411,6 +435,8 @@ def write_analysis(csv, out, study_file=None, make_figures=True):
     if not res.ok():
         raise table_mod.TableError(f'{csv}: no finished trial to analyze')
     summary = analyze(res, tau)
+    if study_file is not None:
+        summary['study'] = str(doc.get('name') or Path(study_file).stem)
     out = Path(out)
     files = figures(res, summary, out) if make_figures and summary['linear_trials'] > 3 else []
     (out / 'analysis.json').write_text(json.dumps(summary, indent=1, default=float, allow_nan=True))

@@ -4,6 +4,7 @@
   study run STUDY.yaml --workers 2 -o DIR          # results.csv + analysis in DIR
   study run STUDY.yaml --address HEAD:6379         # an existing Ray cluster
   study run STUDY.yaml --serial                    # in this process, no Ray
+  study run STUDY.yaml --trials 12                 # a quick look: 12 trials into <name>_trials12/
   study check STUDY.yaml                           # validate, count the trials, run nothing
   study analyze DIR [--study STUDY.yaml]           # maps, Pareto front, answer.md from DIR/results.csv
 
@@ -23,23 +24,38 @@ RESULTS = 'results.csv'
 
 
 def _out_dir(args, study):
-    return Path(args.output) if args.output else default_bag_dir() / 'study' / study.name
+    if args.output:
+        return Path(args.output)
+    suffix = f'_trials{args.trials}' if getattr(args, 'trials', None) else ''   # not mixed with the full study
+    return default_bag_dir() / 'study' / (study.name + suffix)
+
+
+def _copy_study(args, study, out):
+    """The results keep the file they ran (with ``--trials``: its sampler's trials replaced)."""
+    target = out / 'study.yaml'
+    if getattr(args, 'trials', None):
+        import yaml
+        doc = yaml.safe_load(Path(study.path).read_text(encoding='utf-8'))
+        doc['sampler'] = {**doc['sampler'], 'trials': args.trials}
+        target.write_text(f'# {study.path} with --trials {args.trials}\n'
+                          + yaml.safe_dump(doc, sort_keys=False), encoding='utf-8')
+    elif Path(study.path).resolve() != target.resolve():
+        shutil.copyfile(study.path, target)
 
 
 def cmd_check(args):
-    study = spec.load_study(args.study)
+    study = spec.load_study(args.study, trials=args.trials)
     n = study.sampler.trials if study.sampler.kind == 'optuna' else study.trial_count() * len(study.scenarios)
     print(f'{study.path}: {study.name}: {n} trials of {study.duration:g} s ({study.sampler.kind}), scenarios '
-          f'{[s.name for s in study.scenarios]}, parameters {study.parameter_names}, arm {study.arm_path}')
+          f'{[s.name for s in study.scenarios]}, parameters {study.parameter_names}, arm {study.arm_label}')
     return 0
 
 
 def cmd_run(args):
-    study = spec.load_study(args.study)
+    study = spec.load_study(args.study, trials=args.trials)
     out = _out_dir(args, study)
     out.mkdir(parents=True, exist_ok=True)
-    if Path(study.path).resolve() != (out / 'study.yaml').resolve():
-        shutil.copyfile(study.path, out / 'study.yaml')      # the results keep the file they ran
+    _copy_study(args, study, out)
     # Nothing left to run (a finished or committed table): no Ray to start, only the analysis.
     serial = args.serial or (not args.address and execute.remaining(study, out / RESULTS) == 0)
     executor = (execute.SerialExecutor() if serial
@@ -84,11 +100,14 @@ def main(argv=None):
     run.add_argument('--workers', type=int, help='local Ray: CPUs to use (default: all cores)')
     run.add_argument('--address', help='join the Ray cluster at HOST:PORT (or "auto") instead of a local Ray')
     run.add_argument('--serial', action='store_true', help='run in this process, without Ray')
+    run.add_argument('--trials', type=int, help='instead of the file\'s sampler.trials (a quick look: '
+                                                'default output <name>_trials<N>)')
     run.add_argument('--quiet', action='store_true', help='no progress line')
     run.add_argument('--no-analysis', action='store_true', help='only the results table')
     run.add_argument('--no-figures', action='store_true')
     check = sub.add_parser('check', help='validate a study file and count its trials')
     check.add_argument('study')
+    check.add_argument('--trials', type=int, help='instead of the file\'s sampler.trials')
     an = sub.add_parser('analyze', help='maps, Pareto front and the written answer of a results table')
     an.add_argument('results', help='a results directory or its results.csv')
     an.add_argument('--study', help='the study file (default: study.yaml beside the results)')

@@ -9,9 +9,11 @@ results in trial order, so its sequence does not depend on which worker finishes
 """
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
 import os
+import re
 import socket
 import sys
 import time
@@ -99,7 +101,68 @@ class SerialExecutor:
 
 
 def _remote_trial(study, scenario, point, index):
-    return trial_mod.run_trial(study, scenario, point, index)
+    import ray
+    row = trial_mod.run_trial(study, scenario, point, index)
+    row['node'] = ray.get_runtime_context().get_node_id()    # which Ray node ran it (not a number)
+    return row
+
+
+# What a node needs besides Python: the pinned wheels the trials import (requirements.txt).
+NODE_REQUIREMENTS = ('numpy', 'mujoco', 'yaml')
+# The workspace's pure-Python packages a trial imports: shipped to every node of a cluster in
+# the job's runtime_env (py_modules), so a node needs only the wheels, not this workspace.
+SHIPPED_PACKAGES = ('vsd_study', 'vsd_core', 'vsd_controller', 'vsd_bag', 'vsd_ros')
+TRIAL_RETRIES = 3        # a trial whose node or worker dies runs again (elsewhere) this often
+
+
+def _probe_node():
+    """Runs on one node: the versions whose differences would change a trial's numbers."""
+    import ray
+    import mujoco
+    import numpy
+    from vsd_study import trial  # noqa: F401  (the trial's own imports)
+    return {'node': ray.get_runtime_context().get_node_id(), 'mujoco': mujoco.__version__,
+            'numpy': numpy.__version__, 'python': sys.version.split()[0]}
+
+
+def _import_error(exc):
+    """The missing module's name when a Ray error comes from a worker that could not import a
+    trial's code (a ModuleNotFoundError / ImportError in the task, or in unpickling the task's
+    function, which Ray reports only as text), else None."""
+    seen = set()
+    e = exc
+    while e is not None and id(e) not in seen:
+        seen.add(id(e))
+        if isinstance(e, ImportError):
+            return e.name or str(e)
+        e = getattr(e, 'cause', None) or e.__cause__ or e.__context__
+    found = re.search(r"(?:ModuleNotFoundError|ImportError): No module named '([^']+)'", str(exc))
+    return found.group(1) if found else None
+
+
+def _missing(name, where):
+    return ExecutionError(
+        f'{where} cannot import {name!r}: every node of the cluster needs the pinned wheels of '
+        f'requirements.txt in the Python that runs `ray start` (the vsd packages travel with the '
+        f'study); install them there and start the node again. Not a trial failure: a rerun alone '
+        f'cannot fix it')
+
+
+def _token_available():
+    """A Ray auth token this process would send: RAY_AUTH_TOKEN, RAY_AUTH_TOKEN_PATH or
+    Ray's default file ~/.ray/auth_token (what `ray start --head` creates and reads)."""
+    if os.environ.get('RAY_AUTH_TOKEN'):
+        return True
+    path = os.environ.get('RAY_AUTH_TOKEN_PATH') or str(Path.home() / '.ray' / 'auth_token')
+    return os.path.isfile(path)
+
+
+def _auth_help(address):
+    return (f'the Ray head at {address} answers but refused this client (Ray says only "Failed to '
+            f'connect"; the usual cause is token authentication: a missing or other token). Set '
+            f'RAY_AUTH_MODE=token and the head\'s token (`ray get-auth-token` on the head prints it) '
+            f'in RAY_AUTH_TOKEN or in a file named by RAY_AUTH_TOKEN_PATH, here and on every node '
+            f'(docs/STUDY.md, "A cluster of several machines")')
 
 
 def check_address(address, timeout=5.0):
@@ -120,9 +183,12 @@ def check_address(address, timeout=5.0):
 class RayExecutor:
     """Trials as Ray tasks (one CPU each). ``address=None``: start a private local Ray with
     ``workers`` CPUs (default: all cores), shut down at :meth:`close`; otherwise join the
-    cluster at ``address`` (its nodes need this workspace installed, like the driver)."""
+    cluster at ``address``: the workspace's packages travel in the job's ``runtime_env``
+    (``py_modules``), every node is checked first (it imports the trial's code and has the
+    driver's MuJoCo and NumPy, else one clear error), and a trial whose node dies runs again
+    elsewhere (``TRIAL_RETRIES``)."""
 
-    def __init__(self, workers=None, address=None, connect_timeout=5.0):
+    def __init__(self, workers=None, address=None, connect_timeout=5.0, probe_timeout=120.0):
         try:
             import ray
         except ImportError as exc:               # pragma: no cover - pinned in requirements.txt
@@ -137,17 +203,75 @@ class RayExecutor:
             if ray.is_initialized():
                 self.owned = False               # a Ray the caller started (tests, notebooks)
             elif address:
-                ray.init(address=address, **kwargs)
+                if 'RAY_AUTH_MODE' not in os.environ and _token_available():
+                    # What `ray start --head` does with a token at hand: token mode. A client
+                    # without it is refused by such a head ("InvalidAuthToken").
+                    _enable_token_mode()
+                # Ray's core logs each refused retry (~20 lines in 20 s); one message follows.
+                os.environ.setdefault('RAY_BACKEND_LOG_LEVEL', 'error')
+                ray.init(address=address, runtime_env=self.runtime_env(), **kwargs)
             else:
-                ray.init(address='local', num_cpus=workers or os.cpu_count(), **kwargs)
+                # A private instance: Ray's default token authentication stays on; its notice
+                # about it is not news to anyone here.
+                with _quiet('ray._private.authentication.authentication_token_setup'):
+                    ray.init(address='local', num_cpus=workers or os.cpu_count(), **kwargs)
                 self.owned = True
         except Exception as exc:                 # Ray raises ConnectionError, RuntimeError, ...
+            text = str(exc)
+            chain = ' '.join(str(e) for e in (exc, exc.__cause__, exc.__context__) if e is not None)
+            if address and ('uthenticat' in chain or 'InvalidAuthToken' in chain
+                            or text.startswith('Failed to connect to Ray cluster')):
+                # A head that answers on its port but refuses the connection: (almost always)
+                # the token. Ray's own words are only "Failed to connect".
+                raise ExecutionError(_auth_help(address)) from None
             raise ExecutionError(f'Ray did not start{" at " + address if address else ""}: '
-                                 f'{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}') from None
-        self.startup_s = time.monotonic() - t0
+                                 f'{text.splitlines()[0] if text else type(exc).__name__}') from None
         self.workers = max(1, int(ray.cluster_resources().get('CPU', 1)))
-        self._remote = ray.remote(num_cpus=1, max_retries=0)(_remote_trial)
+        if address:
+            self.nodes = self._check_nodes(probe_timeout)
+        self.startup_s = time.monotonic() - t0
+        self._remote = ray.remote(num_cpus=1, max_retries=TRIAL_RETRIES)(_remote_trial)
         self.errors = 0
+
+    @staticmethod
+    def runtime_env():
+        """The job's runtime_env: the workspace's packages (from where this process imports
+        them) shipped to every node, and the environment every worker gets."""
+        import importlib
+        modules = [str(Path(importlib.import_module(n).__file__).parent) for n in SHIPPED_PACKAGES]
+        return {'py_modules': modules,
+                'env_vars': {'RAY_USAGE_STATS_ENABLED': '0', 'PYTHONDONTWRITEBYTECODE': '1'}}
+
+    def _check_nodes(self, timeout):
+        """Every alive node imports the trial's code with the driver's MuJoCo and NumPy; one
+        clear error naming the node otherwise. Returns {node id: its versions}."""
+        import mujoco
+        import numpy
+        from ray.util.scheduling_strategies import NodeAffinitySchedulingStrategy
+        ray = self.ray
+        probe = ray.remote(num_cpus=0, max_retries=0)(_probe_node)
+        nodes = {n['NodeID']: n.get('NodeManagerAddress', '?') for n in ray.nodes() if n.get('Alive')}
+        refs = {probe.options(scheduling_strategy=NodeAffinitySchedulingStrategy(nid, soft=False)).remote(): nid
+                for nid in nodes}
+        found = {}
+        for ref, nid in refs.items():
+            where = f'Ray node {nid[:12]} at {nodes[nid]}'
+            try:
+                found[nid] = ray.get(ref, timeout=timeout)
+            except ray.exceptions.GetTimeoutError:
+                raise ExecutionError(f'{where} did not answer within {timeout:g} s (is it busy or '
+                                     f'unreachable?)') from None
+            except ray.exceptions.RayError as exc:
+                err = _import_error(exc)
+                if err is not None:
+                    raise _missing(err, where) from None
+                raise ExecutionError(f'{where} cannot run a trial: {str(exc).splitlines()[0][:300]}') from None
+            want = {'mujoco': mujoco.__version__, 'numpy': numpy.__version__}
+            other = {k: (found[nid][k], v) for k, v in want.items() if found[nid][k] != v}
+            if other:
+                raise ExecutionError(f'{where} has {", ".join(f"{k} {a} (the driver: {b})" for k, (a, b) in other.items())}: '
+                                     f'its trials would not give the numbers of this machine; install requirements.txt there')
+        return found
 
     def map(self, study, jobs, stop):
         """Yields rows as the trials finish (any order); at most 2 x workers in flight."""
@@ -177,10 +301,14 @@ class RayExecutor:
                     try:
                         row = ray.get(ref)
                     except ray.exceptions.RayError as exc:
-                        # The worker, not the trial, failed (killed, out of memory): not a result,
-                        # so not in the table; a rerun of the study runs this trial again.
+                        err = _import_error(exc)
+                        if err is not None:          # a node that cannot run any trial
+                            raise _missing(err, f'a Ray worker (trial {index})') from None
+                        # The worker, not the trial, failed (killed, out of memory) more than
+                        # TRIAL_RETRIES times: not a result, so not in the table; a rerun of the
+                        # study runs this trial again.
                         self.errors += 1
-                        print(f'study: trial {index} lost with its worker '
+                        print(f'study: trial {index} lost with its worker {TRIAL_RETRIES + 1} times '
                               f'({str(exc).splitlines()[0][:200]}); a rerun retries it', file=sys.stderr)
                         continue
                     yield row
@@ -195,6 +323,29 @@ class RayExecutor:
     def close(self):
         if self.owned and self.ray.is_initialized():
             self.ray.shutdown()
+
+
+def _enable_token_mode():
+    """RAY_AUTH_MODE=token for this process, as Ray's own ``_enable_token_auth`` does it (the
+    mode is cached in Ray's config, read again here)."""
+    os.environ['RAY_AUTH_MODE'] = 'token'
+    try:
+        from ray._raylet import Config
+        Config.initialize('')
+    except (ImportError, AttributeError):      # pragma: no cover - another Ray: the env is enough
+        pass
+
+
+@contextlib.contextmanager
+def _quiet(logger_name):
+    """Ray's warnings from ``logger_name`` dropped while the block runs."""
+    log = logging.getLogger(logger_name)
+    level = log.level
+    log.setLevel(logging.ERROR)
+    try:
+        yield
+    finally:
+        log.setLevel(level)
 
 
 # ---- the study -------------------------------------------------------------------------------
@@ -223,7 +374,7 @@ def run_study(study, output, executor=None, progress=True, stream=None):
     columns = trial_mod.columns(study)
     executor = executor or SerialExecutor()
     total = study.trial_count() * len(study.scenarios)
-    with table_mod.Table(output, columns) as table, stop_on_signals() as stop:
+    with table_mod.Table(output, columns, optional=trial_mod.RUN_COLUMNS) as table, stop_on_signals() as stop:
         if study.sampler.kind == 'optuna':
             summary = _run_optuna(study, table, executor, stop, total, progress, stream)
         else:

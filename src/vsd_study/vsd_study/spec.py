@@ -27,7 +27,7 @@ import hashlib
 import itertools
 import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -35,6 +35,7 @@ import yaml
 
 from vsd_controller import law
 from vsd_core import arm as core_arm
+from vsd_core import description
 
 # name -> (unit, what). Gains are resolved from these in vsd_study.trial.resolve_gains.
 PARAMETERS = {
@@ -143,6 +144,14 @@ class Study:
     metrics: tuple
     objective: Objective | None = None
     analysis: dict = field(default_factory=dict)
+    # The compiled arm (travels with the study to every Ray node: no file is read there).
+    model: object = field(default=None, compare=False, repr=False)
+    reach: object = field(default=None, compare=False, repr=False)
+    arm_label: str = ''
+
+    @property
+    def n_joints(self):
+        return int(self.model.njnt) if self.model is not None else core_arm.N_JOINTS
 
     @property
     def parameter_names(self):
@@ -360,12 +369,79 @@ def _constraint(path, i, text, columns):
     return (parts[0], parts[1], value)
 
 
+# The node parameters (vsd_core.description.NODE_PARAMETERS) a study's `arm:` mapping may set,
+# and which of them name files (resolved beside the study file, then in config/).
+_ARM_KEYS = set(description.NODE_PARAMETERS) - {'robot_description'}
+_ARM_PATHS = ('arm_description', 'robot_description_file', 'arm')
+
+
+def _arm_parameters(path, field, config_dir):
+    """The node parameters of a study's ``arm:`` (what ``sim_node`` etc. take) and the files
+    whose content the trials depend on. ``arm:`` is ``paper`` (config/arm.yaml), a shipped arm's
+    name (``panda``), a path (a DH YAML like config/arm.yaml, an arm file like
+    config/arms/panda.yaml, a ``.urdf`` or MJCF ``.xml``), or a mapping of the node parameters
+    (``arm`` / ``robot_description_file`` / ``arm_description`` with ``base_link``,
+    ``end_effector_link``, ``joint_armature``)."""
+    def where(p):
+        p = Path(p)
+        if p.is_absolute():
+            return p
+        return (path.parent / p) if (path.parent / p).is_file() else Path(config_dir) / p
+
+    if field == 'paper':
+        field = {'arm_description': str(core_arm.default_description_path())}
+    elif isinstance(field, str):
+        suffix = Path(field).suffix.lower()
+        if suffix in ('.urdf', '.xml'):
+            field = {'robot_description_file': field}
+        elif suffix in ('.yaml', '.yml'):
+            f = where(field)
+            try:
+                doc = yaml.safe_load(f.read_text(encoding='utf-8'))
+            except (OSError, yaml.YAMLError) as exc:
+                raise _err(path, 'arm', f'{field!r}: cannot read ({exc})') from None
+            field = {'arm' if isinstance(doc, dict) and 'description' in doc else 'arm_description': field}
+        elif field in description.shipped_arms():
+            field = {'arm': field}
+        else:
+            raise _err(path, 'arm', f'{field!r}: not paper, a shipped arm ({", ".join(description.shipped_arms())}) '
+                                    'or the path of a .yaml, .urdf or .xml arm description')
+    if not isinstance(field, dict) or not field or set(field) - _ARM_KEYS:
+        raise _err(path, 'arm', f'must be paper, a shipped arm\'s name, a path, or a mapping of '
+                                f'{sorted(_ARM_KEYS)}, got {field!r}')
+    params, files = dict(field), []
+    for k in _ARM_PATHS:
+        v = params.get(k)
+        if v is None:
+            continue
+        if k == 'arm' and Path(str(v)).suffix.lower() not in ('.yaml', '.yml'):
+            f = str(v)                                      # a shipped arm's name
+        else:
+            f = where(str(v))
+            if not f.is_file():
+                raise _err(path, 'arm', f'{k}: no file {f}')
+            params[k] = f = str(f)
+        if k == 'arm':
+            # What shapes the model, not the arm file's `controller` gains (those enter a trial
+            # through the study's base, so that new recommended gains keep the table's keys).
+            try:
+                cfg = description.arm_config(f)
+            except ValueError as exc:
+                raise _err(path, 'arm', str(exc)) from None
+            files.append(cfg['description'])
+            params['arm_file'] = {key: cfg.get(key) for key in
+                                  ('base_link', 'end_effector_link', 'joint_armature', 'home_deg')}
+        else:
+            files.append(f)
+    return params, files
+
 def default_config_dir():
     return Path(core_arm.default_config_dir())
 
 
-def load_study(path, config_dir=None):
-    """Read and check a study file; returns a :class:`Study` or raises :class:`StudyError`."""
+def load_study(path, config_dir=None, trials=None):
+    """Read and check a study file; returns a :class:`Study` or raises :class:`StudyError`.
+    ``trials``: instead of the file's ``sampler.trials`` (random, lhs, optuna; not a grid)."""
     from vsd_study import trial as trial_mod
     path = Path(path)
     try:
@@ -388,20 +464,19 @@ def load_study(path, config_dir=None):
         raise _err(path, 'name', f'must be a non-empty name without "/", got {name!r}')
 
     arm_field = doc.get('arm', 'paper')
-    if arm_field == 'paper':
-        arm_path = Path(core_arm.default_description_path())
-    elif isinstance(arm_field, str):
-        arm_path = Path(arm_field)
-        if not arm_path.is_absolute():
-            arm_path = (path.parent / arm_path) if (path.parent / arm_path).is_file() else config_dir / arm_path
-    else:
-        raise _err(path, 'arm', f'must be "paper" or the path of an arm description YAML, got {arm_field!r}')
+    arm_params, arm_files = _arm_parameters(path, arm_field, config_dir)
     try:
-        desc = core_arm.load_description(arm_path)
-        core_arm.build_model(desc)
+        arm = description.node_arm({k: v for k, v in arm_params.items() if k != 'arm_file'})
     except (OSError, ValueError) as exc:
         raise _err(path, 'arm', f'{arm_field!r}: {exc}') from None
-    arm_sha = hashlib.sha256(arm_path.read_bytes()).hexdigest()
+    arm_path = arm_files[0]
+    if list(arm_params) == ['arm_description']:
+        arm_sha = hashlib.sha256(Path(arm_path).read_bytes()).hexdigest()   # as before: the DH YAML's bytes
+    else:                               # the parameters and every file they name, by content
+        blob = json.dumps({'params': {k: v for k, v in sorted(arm_params.items()) if k not in _ARM_PATHS},
+                           'files': [hashlib.sha256(Path(f).read_bytes()).hexdigest() for f in arm_files]},
+                          sort_keys=True)
+        arm_sha = hashlib.sha256(blob.encode()).hexdigest()
 
     scen = doc.get('scenarios')
     if isinstance(scen, str):
@@ -426,17 +501,20 @@ def load_study(path, config_dir=None):
     gains = doc.get('gains') or {}
     if not isinstance(gains, dict) or set(gains) - _GAIN_KEYS:
         raise _err(path, 'gains', f'must be a mapping of kp, cp, ko, co, c0 (fixed gains on top of base), got {gains!r}')
-    base.update(gains)
     options = doc.get('options') or {}
     if not isinstance(options, dict) or set(options) - _OPTION_KEYS:
         raise _err(path, 'options', f'must be a mapping of {sorted(_OPTION_KEYS)}, got {options!r}')
+    # The arm file's own gains (config/arms/<arm>.yaml `controller`) come before the study's, as
+    # for the nodes (`arm:=<name>`).
+    base.update({k: v for k, v in (arm.controller or {}).items() if k in _GAIN_KEYS})
+    base.update(gains)
     base.update(options)
-    n = len(desc.joint_range)            # the study's arm's joints (one c0 value = every joint)
+    n = arm.n_joints                     # the study's arm's joints (one c0 value = every joint)
     c0 = base.get('c0', [0.5])
     c0 = list(c0) if isinstance(c0, (list, tuple)) else [c0]
     base['c0'] = c0 * n if len(c0) == 1 else c0
     if not base.get('effort_limits'):    # not set (config/vsd.yaml leaves it to the arm): the arm's
-        base['effort_limits'] = [float(v) for v in desc.effort_limit]
+        base['effort_limits'] = [float(v) for v in arm.effort_limit]
     try:
         law.config_from_parameters(base)
     except ValueError as exc:
@@ -460,6 +538,13 @@ def load_study(path, config_dir=None):
             raise _err(path, 'parameters.self_motion_deg', f'needs a start pose, scenario(s) {bad} start from joints')
 
     sampler = _sampler(path, doc.get('sampler', {'kind': 'grid'}))
+    if trials is not None:
+        if isinstance(trials, bool) or not isinstance(trials, int) or not 1 <= trials <= MAX_TRIALS:
+            raise StudyError(f'--trials must be an integer from 1 to {MAX_TRIALS}, got {trials!r}')
+        if sampler.kind == 'grid':
+            raise StudyError(f'{path}: --trials: a grid study has no number of trials (its values '
+                             f'or levels set it); give the grid fewer values instead')
+        sampler = replace(sampler, trials=trials)
     if sampler.kind != 'grid':
         fixed = [p.name for p in parameters if p.values is not None or p.levels is not None]
         if fixed:
@@ -500,7 +585,7 @@ def load_study(path, config_dir=None):
         raise _err(path, 'analysis', 'must be a mapping')
 
     study = Study(name=name, path=str(path), arm=str(arm_field), arm_path=str(arm_path),
-                  arm_sha256=arm_sha, scenarios=scenarios, duration=duration, base_params=base,
+                  arm_sha256=arm_sha, model=arm.model, reach=arm.reach, arm_label=arm.label, scenarios=scenarios, duration=duration, base_params=base,
                   parameters=parameters, sampler=sampler, metrics=tuple(metrics),
                   objective=objective, analysis=analysis)
     # The start of every scenario must be reachable (IK) before anything starts.

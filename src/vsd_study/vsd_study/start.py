@@ -9,6 +9,13 @@ measured from the configuration the sim's IK picks (``ArmModel.solve_ik`` seeded
 solutions of the same pose. :func:`arm_angle_deg` gives the absolute angle (from the upward
 vertical half-plane through S-W) for reporting.
 
+Arms that are not S-R-S (the Panda's and the Gen3's offsets at the elbow and wrist: no circle
+for the elbow) have a self-motion too, a curve in joint space through the IK solution; there
+``self_motion_deg`` is the arc length along it (deg, the 2-norm of the joint changes), walked
+along the null space of the Jacobian ``J`` (6x7, one null direction) from the sim's IK
+solution, positive where the null direction's largest joint component grows at that start
+(:func:`null_space_direction`). ``arm_angle_deg`` has no meaning there (None).
+
 Units: rad for joints, deg for the self-motion angle, m, base_link.
 """
 import math
@@ -56,6 +63,68 @@ def _prepare(model):
     model._srs_checked = True
 
 
+def _meet(anchors, axes, tol=1e-6):
+    """True if the lines ``anchors[i] + t axes[i]`` pass through one point (within ``tol`` m)."""
+    # The point nearest to all lines (least squares), then its distance to each.
+    A = sum(np.eye(3) - np.outer(a, a) for a in axes)
+    b = sum((np.eye(3) - np.outer(a, a)) @ p for p, a in zip(anchors, axes))
+    c = np.linalg.lstsq(A, b, rcond=None)[0]
+    return all(np.linalg.norm((np.eye(3) - np.outer(a, a)) @ (c - p)) < tol for p, a in zip(anchors, axes))
+
+
+def is_srs(model):
+    """True for an S-R-S arm: 7 joints, the axes of joints 1-3 meet in one point (the shoulder)
+    and those of joints 5-7 in another (the wrist), checked at a few random configurations."""
+    cached = getattr(model, '_is_srs', None)
+    if cached is not None:
+        return cached
+    m, d = model.model, model.data
+    ok = m.njnt == 7
+    rng = np.random.default_rng(1)
+    for _ in range(3 if ok else 0):
+        model.update(rng.uniform(model.joint_range[:, 0], model.joint_range[:, 1]), inertia=False)
+        ok = ok and all(_meet(d.xanchor[list(js)], d.xaxis[list(js)]) for js in ((0, 1, 2), (4, 5, 6)))
+    model._is_srs = bool(ok)
+    return model._is_srs
+
+
+def null_space_direction(model, q, previous=None):
+    """Unit joint-space direction (7,) of the self-motion at ``q``: the null space of ``J``
+    (6x7), signed like ``previous`` (continuity) or, without one, so that its largest
+    component is positive."""
+    model.update(q, inertia=False)
+    n = np.linalg.svd(model.J)[2][-1]
+    ref = previous if previous is not None else np.eye(len(n))[int(np.argmax(np.abs(n)))]
+    return n if float(n.dot(ref)) >= 0.0 else -n
+
+
+NULL_STEP_DEG = 2.0      # arc-length step along the null space (small: the IK corrects the drift)
+
+
+def _null_space_walk(model, x, R, q_ref, angle_deg):
+    """Joints at arc length ``angle_deg`` (deg) along the self-motion from ``q_ref`` (module
+    docstring), each step a null-space move corrected back onto the pose by the IK."""
+    lo, hi = model.joint_range[:, 0], model.joint_range[:, 1]
+    target = math.radians(abs(angle_deg))
+    sign = 1.0 if angle_deg > 0 else -1.0
+    q, n, walked = q_ref.copy(), None, 0.0
+    while walked < target - 1e-12:
+        h = min(math.radians(NULL_STEP_DEG), target - walked)
+        n = null_space_direction(model, q, n)
+        q_next = q + sign * h * n
+        if np.any(q_next < lo) or np.any(q_next > hi):
+            raise SelfMotionError(
+                f'self_motion_deg = {angle_deg:g} is outside the joint ranges at this start pose '
+                f'(the self-motion stops at {sign * math.degrees(walked):.1f} deg)')
+        try:
+            q_next = model.solve_ik(x, R, q0=q_next)
+        except IKError as exc:
+            raise SelfMotionError(f'self_motion_deg = {angle_deg:g}: {exc}') from None
+        walked += float(np.linalg.norm(q_next - q))
+        q = q_next
+    return q
+
+
 def _axis(s, w):
     n = w - s
     return n / np.linalg.norm(n)
@@ -76,7 +145,10 @@ def _signed_angle(a, b, n):
 
 def arm_angle_deg(model, q):
     """Absolute self-motion angle (deg) of ``q``: the elbow's direction about S -> W, measured
-    from the half-plane through S-W that contains the base's +z (the elbow-up plane)."""
+    from the half-plane through S-W that contains the base's +z (the elbow-up plane); None for
+    an arm that is not S-R-S."""
+    if not is_srs(model):
+        return None
     _prepare(model)
     model.update(q, inertia=False)
     s, e, w = _points(model)
@@ -136,6 +208,8 @@ def start_configuration(model, x, R, angle_deg=0.0):
     q_ref = model.solve_ik(x, R)
     if angle_deg == 0.0:
         return q_ref
+    if not is_srs(model):
+        return _null_space_walk(model, x, R, q_ref, angle_deg)
     _prepare(model)
     model.update(q_ref, inertia=False)
     s, e_ref, w = _points(model)

@@ -75,13 +75,17 @@ class Table:
 
     FSYNC_EVERY = 20
 
-    def __init__(self, path, columns):
+    def __init__(self, path, columns, optional=()):
+        """``optional``: trailing columns a table written before they existed may lack (they
+        say where a trial ran, not what it gave)."""
         self.path = Path(path)
         self.columns = list(columns)
         self.done = {}
         self.path.parent.mkdir(parents=True, exist_ok=True)
         if self.path.exists() and self.path.stat().st_size > 0:
             header, rows = read(self.path)
+            if header and header == [c for c in self.columns if c not in optional]:
+                self.columns = header          # a table from before these columns: kept as it is
             if header and header != self.columns:
                 missing = sorted(set(self.columns) - set(header))
                 extra = sorted(set(header) - set(self.columns))

@@ -51,7 +51,6 @@ METRIC_COLUMNS = {
 INPUT_COLUMNS = ('kp', 'cp', 'ko', 'co', 'c0')
 NORMAL_COLUMNS = ('m_p', 'I_o', 'omega_p', 'omega_o', 'ratio', 'zeta_p', 'zeta_o', 'zeta_p_c0',
                   'zeta_o_c0', 'zeta_p_total', 'zeta_o_total', 'self_motion_deg', 'arm_angle_deg')
-JOINT_COLUMNS = tuple(f'q0_{i}' for i in range(1, core_arm.N_JOINTS + 1))
 
 
 def metric_columns(groups):
@@ -62,20 +61,27 @@ def columns(study):
     """The table's columns, in order, for ``study``."""
     point = [f'p_{n}' for n in study.parameter_names]
     return (['key', 'trial', 'scenario', 'status', 'reason'] + point + list(INPUT_COLUMNS)
-            + list(NORMAL_COLUMNS) + list(JOINT_COLUMNS) + metric_columns(study.metrics)
-            + ['sim_s', 'wall_s'])
+            + list(NORMAL_COLUMNS) + list(joint_columns(study)) + metric_columns(study.metrics)
+            + ['sim_s', 'wall_s'] + list(RUN_COLUMNS))
+
+
+def joint_columns(study):
+    """``q0_1 .. q0_n``: the start joints (rad) of the study's arm."""
+    return tuple(f'q0_{i}' for i in range(1, study.n_joints + 1))
+
+
+# Where a trial ran (the Ray node's id; empty in this process): not a number of the trial.
+RUN_COLUMNS = ('node',)
 
 
 # ---- per-process caches (a worker runs many trials of one study) ------------------------------
 _MODELS = {}
 
 
-def _model(arm_path):
-    """The compiled MjModel of an arm description (read-only, shared by the trials of a process)."""
-    m = _MODELS.get(arm_path)
-    if m is None:
-        m = _MODELS[arm_path] = core_arm.build_model(core_arm.load_description(arm_path))
-    return m
+def _model(study):
+    """The study's compiled MjModel (read-only, shared by the trials of a process; it travels
+    with the study, so a Ray node reads no arm file)."""
+    return _MODELS.setdefault(study.arm_sha256, study.model)
 
 
 def setpoints(scenario):
@@ -94,11 +100,8 @@ def start_joints(arm_model, scenario, angle_deg=0.0):
 def check_scenarios(study):
     """Every scenario's start is reachable and the first set-points are finite (before any trial)."""
     from vsd_study.spec import StudyError
-    arm_model = ArmModel(model=_model(study.arm_path))
-    try:
-        reach = core_arm.reach(core_arm.load_description(study.arm_path))
-    except ValueError:                  # not a spherical shoulder: no reach sphere to check against
-        reach = None
+    arm_model = ArmModel(model=_model(study))
+    reach = study.reach                 # None: not a spherical shoulder, no reach sphere to check
     for s in study.scenarios:
         try:
             start_joints(arm_model, s)
@@ -174,7 +177,7 @@ def resolve_gains(point, base, norm):
                                             if 'zeta_p' in point else base['cp'])
     co = point['co'] if 'co' in point else (2.0 * point['zeta_o'] * math.sqrt(ko * I_o)
                                             if 'zeta_o' in point else base['co'])
-    c0 = [point['c0']] * core_arm.N_JOINTS if 'c0' in point else list(base['c0'])
+    c0 = [point['c0']] * len(base['c0']) if 'c0' in point else list(base['c0'])
     return float(kp), float(cp), float(ko), float(co), c0
 
 
@@ -247,7 +250,7 @@ def run_trial(study, scenario, point, index=0):
     for n in study.parameter_names:
         row[f'p_{n}'] = float(point[n])
     try:
-        mj_model = _model(study.arm_path)
+        mj_model = _model(study)
         kin = ArmModel(model=mj_model)
         sps = setpoints(scenario)
         q0 = start_joints(kin, scenario, point.get('self_motion_deg', 0.0))
@@ -263,10 +266,12 @@ def run_trial(study, scenario, point, index=0):
                    zeta_p_c0=zp0, zeta_o_c0=zo0, zeta_p_total=zp + zp0, zeta_o_total=zo + zo0)
         if scenario.start_joints is None:
             q_ref = start_joints(kin, scenario, 0.0)
-            row['self_motion_deg'] = start_mod.self_motion_deg(kin, q0, q_ref) if \
-                point.get('self_motion_deg', 0.0) else 0.0
+            angle = point.get('self_motion_deg', 0.0)
+            if angle and start_mod.is_srs(kin):           # the elbow's angle, measured back
+                angle = start_mod.self_motion_deg(kin, q0, q_ref)
+            row['self_motion_deg'] = float(angle)         # else the arc length walked (start.py)
             row['arm_angle_deg'] = start_mod.arm_angle_deg(kin, q0)
-        row.update({c: float(v) for c, v in zip(JOINT_COLUMNS, q0)})
+        row.update({c: float(v) for c, v in zip(joint_columns(study), q0)})
         gains, options = config_from_parameters(
             {**{k: v for k, v in base.items() if k not in INPUT_COLUMNS},
              'kp': kp, 'cp': cp, 'ko': ko, 'co': co, 'c0': c0})
