@@ -67,6 +67,9 @@ def test_a_good_study_loads(tmp_path):
                      'setpoints': [{'t': 0, 'position': [1.5, 0, 0.2], 'orientation_zxy_deg': [90, 0, 0]}]}]},
      "out of the arm's reach"),
     ({'arm': 'no_such_arm.yaml'}, "arm: 'no_such_arm.yaml'"),
+    ({'arm': 'ur5'}, "arm: 'ur5': not paper, a shipped arm (gen3, iiwa14, panda)"),
+    ({'arm': {'arm': 'panda', 'tool': 'x'}}, "arm: must be paper, a shipped arm's name, a path, or a mapping of"),
+    ({'arm': {'robot_description_file': 'nope.urdf'}}, 'arm: robot_description_file: no file'),
     ({'metrics': ['overshoot', 'beauty']}, 'metrics: must be a list of'),
     ({'colour': 'red'}, "unknown keys ['colour']"),
     ({'options': {'saturate': 'yes'}}, "saturate: expected bool, got 'yes'"),
@@ -164,3 +167,14 @@ def test_every_way_to_give_the_gains_meets_the_definitions(tmp_path, way):
         if not names & set(point):
             assert got[gain] == base[gain], (gain, got)
     assert c0 == [point.get('c0', 0.5)] * 7
+
+
+def test_trials_option_replaces_the_samplers_count(tmp_path):
+    """--trials N: a quick look at a study without editing its file; a grid has no count."""
+    s = spec.load_study(_write(tmp_path, GOOD), trials=3)
+    assert s.sampler.trials == 3 and len(s.points()) == 3
+    with pytest.raises(spec.StudyError, match='--trials must be an integer from 1'):
+        spec.load_study(_write(tmp_path, GOOD), trials=0)
+    grid = _with(parameters={'zeta_o': {'values': [0.5, 1.0]}}, sampler={'kind': 'grid'})
+    with pytest.raises(spec.StudyError, match='a grid study has no number of trials'):
+        spec.load_study(_write(tmp_path, grid, 'g.yaml'), trials=3)

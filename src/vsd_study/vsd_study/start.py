@@ -35,40 +35,61 @@ class SelfMotionError(ValueError):
 
 
 def _points(model):
-    """Shoulder, elbow and wrist centres (base frame, m) at the last ``model.update``."""
+    """Shoulder, elbow and wrist centres (base frame, m) at the last ``model.update``: the
+    origins of the bodies moved by joints 2, 4 and 6 where they sit there (the paper's arm),
+    else the axes' meeting points and joint 4's anchor (e.g. the iiwa's URDF frames)."""
     d = model.data
-    return d.xpos[model._shoulder].copy(), d.xpos[model._elbow].copy(), d.xpos[model._wrist].copy()
+    if model._srs_bodies:
+        return d.xpos[model._shoulder].copy(), d.xpos[model._elbow].copy(), d.xpos[model._wrist].copy()
+    return (_meeting_point(d.xanchor[:3], d.xaxis[:3]), d.xanchor[3].copy(),
+            _meeting_point(d.xanchor[4:7], d.xaxis[4:7]))
+
+
+def _elbow_jacobian(model, jac):
+    """Position Jacobian (3, nv) of the elbow point of :func:`_points` at the last update."""
+    m, d = model.model, model.data
+    if model._srs_bodies:
+        mujoco.mj_jacBody(m, d, jac, None, model._elbow)
+    else:
+        mujoco.mj_jac(m, d, jac, None, d.xanchor[3], model._elbow)
 
 
 def _prepare(model):
-    """Body ids of the bodies moved by joints 2, 4 and 6 (their frames sit at S, E and W),
-    checked once per model: |SE| and |EW| must not change with q (a spherical shoulder and wrist)."""
+    """Body ids of the bodies moved by joints 2, 4 and 6, checked once per model: S-R-S
+    (:func:`is_srs`), and whether those bodies' origins sit at S, E and W (|SE| and |EW|
+    constant over q) or the axes give the points."""
     if getattr(model, '_srs_checked', False):
         return
     m = model.model
     if m.njnt != 7:
         raise SelfMotionError(f'self_motion_deg needs a 7-joint arm, this one has {m.njnt}')
+    if not is_srs(model):
+        raise SelfMotionError('the elbow circle needs an S-R-S arm (spherical shoulder and wrist about '
+                              'the elbow, like the paper\'s); other arms walk the null space')
     model._shoulder, model._elbow, model._wrist = (int(m.jnt_bodyid[j]) for j in (1, 3, 5))
     rng = np.random.default_rng(0)
     lo, hi = model.joint_range[:, 0], model.joint_range[:, 1]
     lengths = []
+    model._srs_bodies = True
     for _ in range(5):
         model.update(rng.uniform(lo, hi), inertia=False)
         s, e, w = _points(model)
         lengths.append((np.linalg.norm(e - s), np.linalg.norm(w - e)))
     lengths = np.array(lengths)
-    if np.ptp(lengths, axis=0).max() > 1e-9 or lengths.min() < 1e-6:
-        raise SelfMotionError('self_motion_deg needs an S-R-S arm (spherical shoulder and wrist '
-                              'about the elbow, like the paper\'s); use IK seeds for this arm')
+    model._srs_bodies = not (np.ptp(lengths, axis=0).max() > 1e-9 or lengths.min() < 1e-6)
     model._srs_checked = True
+
+
+def _meeting_point(anchors, axes):
+    """The point nearest to the lines ``anchors[i] + t axes[i]`` (least squares, m)."""
+    A = sum(np.eye(3) - np.outer(a, a) for a in axes)
+    b = sum((np.eye(3) - np.outer(a, a)) @ p for p, a in zip(anchors, axes))
+    return np.linalg.lstsq(A, b, rcond=None)[0]
 
 
 def _meet(anchors, axes, tol=1e-6):
     """True if the lines ``anchors[i] + t axes[i]`` pass through one point (within ``tol`` m)."""
-    # The point nearest to all lines (least squares), then its distance to each.
-    A = sum(np.eye(3) - np.outer(a, a) for a in axes)
-    b = sum((np.eye(3) - np.outer(a, a)) @ p for p, a in zip(anchors, axes))
-    c = np.linalg.lstsq(A, b, rcond=None)[0]
+    c = _meeting_point(anchors, axes)
     return all(np.linalg.norm((np.eye(3) - np.outer(a, a)) @ (c - p)) < tol for p, a in zip(anchors, axes))
 
 
@@ -172,7 +193,7 @@ def self_motion_deg(model, q, q_ref):
 def _elbow_ik(model, x, R, elbow, q, iters=200, damping=1e-3):
     """Damped least squares on the pose (6 rows) plus the elbow position (3 rows, consistent
     with the pose for an S-R-S arm) from ``q``; returns the joints (rad)."""
-    m, d = model.model, model.data
+    m = model.model
     xi_d = quaternion.from_matrix(R)
     lo, hi = model.joint_range[:, 0], model.joint_range[:, 1]
     jac_e = np.zeros((3, m.nv))
@@ -182,10 +203,10 @@ def _elbow_ik(model, x, R, elbow, q, iters=200, damping=1e-3):
         model.update(q, inertia=False)
         e[:3] = x - model.x
         e[3:6] = -(R @ quaternion.rotation_vector(quaternion.error(xi_d, quaternion.from_matrix(model.R))))
-        e[6:] = elbow - d.xpos[model._elbow]
+        e[6:] = elbow - _points(model)[1]
         if float(np.abs(e).max()) < 1e-11:
             break
-        mujoco.mj_jacBody(m, d, jac_e, None, model._elbow)
+        _elbow_jacobian(model, jac_e)
         J = np.vstack((model.J, jac_e))
         dq = np.linalg.solve(J.T @ J + lam2 * np.eye(m.nv), J.T @ e)
         step = float(np.max(np.abs(dq)))
