@@ -6,7 +6,7 @@ PYTEST_ARGS ?=
 DEMO_ARGS ?=
 JOBS ?=
 QUICK ?=
-STUDIES ?= fig2 fig2_start fig2_recommended
+STUDIES ?= fig2 fig2_start fig2_recommended panda iiwa14 gen3
 STUDY_ARGS ?=
 MUTANTS_ARGS ?=
 

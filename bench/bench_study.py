@@ -9,17 +9,26 @@ start-up excluded), their ratio, ``ray_startup_s`` (``ray.init`` of a local inst
 ``study_trial_cost_s`` (serial wall per trial) and the cost model of a 10^5-trial study:
 ``trial cost x trials / workers`` (+ start-up), for a few cluster sizes.
 
+With ``--nodes`` (default on; ``--no-nodes`` skips it) the same study also runs through the CLI
+with ``--address`` on a real Ray cluster on this machine (tests/ray_cluster.py: `ray start`
+processes, token authentication on, one CPU per node), first of one node, then of two:
+``study_trials_per_s.nodes_1`` / ``nodes_2`` (finished trials / wall time between the first and
+the last row, so the driver's and the nodes' start-up are left out), their ratio, and the
+driver's start-up with the node checks (``cluster_startup_s``). Both tables equal the serial one.
+
 Run: scripts/with-env.sh python bench/bench_study.py [--trials 40] [--duration 2] [--out FILE]
 """
 import argparse
 import json
 import os
+import re
 import sys
 import tempfile
 import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent / 'tests'))
 STUDY = {
     'name': 'bench', 'arm': 'paper', 'scenarios': ['fig2'],
     'parameters': {'zeta_p': {'range': [0.1, 1.5], 'scale': 'log'},
@@ -51,7 +60,7 @@ def measure(trials=40, duration=2.0, workers=2, big=100_000, big_duration=4.0):
         used = ex.workers
     finally:
         ex.close()
-    strip = lambda rows: {r['key']: {k: v for k, v in r.items() if k != 'wall_s'} for r in rows}  # noqa: E731
+    strip = lambda rows: {r['key']: {k: v for k, v in r.items() if k not in ('wall_s', 'node')} for r in rows}  # noqa: E731
     same = strip(table.read(tmp / 'serial.csv')[1]) == strip(table.read(tmp / 'ray.csv')[1])
     cost = serial_s / trials                              # one core, one trial of `duration`
     per_big = cost * big_duration / duration              # runner time scales with sim time
@@ -69,19 +78,63 @@ def measure(trials=40, duration=2.0, workers=2, big=100_000, big_duration=4.0):
     }
 
 
+def measure_nodes(trials=40, duration=2.0):
+    """``study_trials_per_s`` of the CLI with --address on a cluster of 1, then 2 nodes (one CPU
+    each), in this run; the tables must equal the serial one."""
+    import subprocess
+    import yaml
+    import ray_cluster
+    from vsd_study import execute, spec, table
+    tmp = Path(tempfile.mkdtemp(prefix='vsd_bench_nodes_'))
+    doc = dict(STUDY, duration=duration, sampler={'kind': 'lhs', 'trials': trials, 'seed': 7})
+    (tmp / 'study.yaml').write_text(yaml.safe_dump(doc, sort_keys=False))
+    study = spec.load_study(tmp / 'study.yaml')
+    execute.run_study(study, tmp / 'serial.csv', execute.SerialExecutor(), progress=False)
+    strip = lambda rows: {r['key']: {k: v for k, v in r.items() if k not in ('wall_s', 'node')} for r in rows}  # noqa: E731
+    serial = strip(table.read(tmp / 'serial.csv')[1])
+    out = {'study_trials_per_s': {}, 'cluster_startup_s': {}, 'nodes_equal_serial': True, 'nodes_used': {}}
+    with ray_cluster.Cluster(head_cpus=1) as c:
+        for n in (1, 2):
+            if n == 2:
+                c.add_node(1)
+            c.wait_nodes(n)
+            r = subprocess.run([sys.executable, '-m', 'vsd_study.cli', 'run', str(tmp / 'study.yaml'),
+                                '--address', c.address, '-o', str(tmp / f'nodes{n}'), '--no-analysis'],
+                               env=c.env, capture_output=True, text=True, timeout=1800)
+            if r.returncode != 0:
+                raise RuntimeError(r.stdout + r.stderr)
+            # The CLI's own figures: its start-up (connect, ship the code, check every node) and
+            # the run's wall time after it (its last line: "..., 12.3 s").
+            startup = float(re.search(r'started in ([0-9.]+) s', r.stderr).group(1))
+            wall = float(re.search(r', ([0-9.]+) s$', r.stdout.strip().splitlines()[-1]).group(1))
+            rows = table.read(tmp / f'nodes{n}' / 'results.csv')[1]
+            out['study_trials_per_s'][f'nodes_{n}'] = round(len(rows) / wall, 2)
+            out['cluster_startup_s'][f'nodes_{n}'] = round(startup, 2)
+            out['nodes_used'][f'nodes_{n}'] = len({r['node'] for r in rows})
+            out['nodes_equal_serial'] &= strip(rows) == serial
+    tps = out['study_trials_per_s']
+    out['study_nodes_2_to_1_ratio'] = round(tps['nodes_2'] / tps['nodes_1'], 2)
+    return out
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('--trials', type=int, default=40)
     ap.add_argument('--duration', type=float, default=2.0, help='sim time per trial, s')
     ap.add_argument('--workers', type=int, default=2)
     ap.add_argument('--out', default=str(HERE / 'study.json'))
+    ap.add_argument('--no-nodes', dest='nodes', action='store_false', help='skip the 1- and 2-node cluster runs')
     args = ap.parse_args(argv)
     r = measure(args.trials, args.duration, args.workers)
+    if args.nodes:
+        nodes = measure_nodes(args.trials, args.duration)
+        r['study_trials_per_s'].update(nodes.pop('study_trials_per_s'))
+        r.update(nodes)
     r['load_average_at_end'] = [round(v, 2) for v in os.getloadavg()]
     for k, v in r.items():
         print(f'{k:28s} {v}')
     Path(args.out).write_text(json.dumps(r, indent=2) + '\n')
-    return 0 if r['study_serial_equals_ray'] else 1
+    return 0 if r['study_serial_equals_ray'] and r.get('nodes_equal_serial', True) else 1
 
 
 if __name__ == '__main__':

@@ -8,7 +8,7 @@ REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 def load(name):
     spec = importlib.util.spec_from_file_location(name, f'{REPO}/tests/{name}.py')
     m = importlib.util.module_from_spec(spec); spec.loader.exec_module(m); return m
-G, S, C, P, B, L, R = (load(f'test_faults_{n}') for n in ('goals', 'states', 'commands', 'params', 'bags', 'cli', 'arms'))
+G, S, C, P, B, L, R, Y = (load(f'test_faults_{n}') for n in ('goals', 'states', 'commands', 'params', 'bags', 'cli', 'arms', 'study'))
 rows = {}
 def row(area, case, expected, test):
     rows.setdefault(area, []).append((case, expected, test))
@@ -155,6 +155,12 @@ for k, (pkg, exe, args, text) in L.CASES.items():
     row(A, f'`{exe} {a}`', f"usage + '{text}', exit 2, no traceback", tid('cli', 'test_bad_arguments_give_usage_and_exit_2', k))
 for pkg, exe in (('vsd_sim', 'sim_node'), ('vsd_controller', 'controller_node'), ('vsd_controller', 'goal_node')):
     row(A, f'`{exe} -h`', 'usage with the ROS-arguments hint, exit 0', tid('cli', 'test_help_of_a_node_gives_usage_and_exit_0', f'{pkg}-{exe}'))
+
+A = 'Gain studies (`study run`)'
+for k, (changes, args, text) in Y.CASES.items():
+    what = (f"`study run --trials {args[1]}`" + (' of a grid study' if changes.get('sampler', {}).get('kind') == 'grid' else '')
+            if args else f"study file `arm: {changes['arm']}`")
+    row(A, what, f"exit 2 before anything runs (no output directory, no Ray), one line 'study: error: <file>: {text}…'", tid('study', 'test_bad_study_input_is_one_line_and_exit_2', k))
 
 FAULTS_MD = f'{REPO}/docs/FAULTS.md'
 

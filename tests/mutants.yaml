@@ -616,3 +616,53 @@
   find: "overrides.setdefault('controller', []).append(Parameter('state_decimation', value=1))"
   replace: "pass"
   tests: [tests/test_demo.py::test_a_demo_run_records_every_controller_state_whatever_the_decimation]
+
+# ---- issue 25: the gain study on every arm, on a Ray cluster --------------------------------------
+- id: study-ratio-sets-ko-wrong-way
+  what: with omega_p and ratio given, ko from omega_p * ratio instead of omega_p / ratio (issue 26 item 2)
+  file: src/vsd_study/vsd_study/trial.py
+  find: "ko = I_o * (math.sqrt(kp / m_p) / point['ratio']) ** 2"
+  replace: "ko = I_o * (math.sqrt(kp / m_p) * point['ratio']) ** 2"
+  tests: [src/vsd_study/test/test_spec.py]
+
+- id: study-zeta-o-with-the-mass
+  what: co from zeta_o through the effective mass m_p instead of the inertia I_o
+  file: src/vsd_study/vsd_study/trial.py
+  find: "2.0 * point['zeta_o'] * math.sqrt(ko * I_o)"
+  replace: "2.0 * point['zeta_o'] * math.sqrt(ko * m_p)"
+  tests: [src/vsd_study/test/test_spec.py]
+
+- id: study-null-space-sign-not-continuous
+  what: the null-space direction keeps SVD's arbitrary sign at every step (the walk can turn back)
+  file: src/vsd_study/vsd_study/start.py
+  find: "return n if float(n.dot(ref)) >= 0.0 else -n"
+  replace: "return n"
+  tests: [src/vsd_study/test/test_study_arms.py]
+
+- id: study-iiwa-elbow-from-body-frames
+  what: the elbow circle uses the bodies' origins even where they are not at S, E, W (the iiwa's URDF)
+  file: src/vsd_study/vsd_study/start.py
+  find: "model._srs_bodies = not (np.ptp(lengths, axis=0).max() > 1e-9 or lengths.min() < 1e-6)"
+  replace: "model._srs_bodies = True"
+  tests: [src/vsd_study/test/test_study_arms.py]
+
+- id: study-trials-not-retried-on-node-death
+  what: a trial whose node dies is not run again elsewhere (lost, the study ends short)
+  file: src/vsd_study/vsd_study/execute.py
+  find: "self._remote = ray.remote(num_cpus=1, max_retries=TRIAL_RETRIES)(_remote_trial)"
+  replace: "self._remote = ray.remote(num_cpus=1, max_retries=0)(_remote_trial)"
+  tests: [tests/test_study_cluster.py::test_a_node_killed_mid_study_loses_no_trial]
+
+- id: study-code-not-shipped
+  what: the workspace's packages are not sent with the job (a node started by `ray start` cannot import vsd_study)
+  file: src/vsd_study/vsd_study/execute.py
+  find: "return {'py_modules': modules,"
+  replace: "return {'py_modules': [],"
+  tests: [tests/test_study_cluster.py::test_trials_spread_over_two_nodes_and_equal_the_serial_run]
+
+- id: study-accuracy-interval-too-narrow
+  what: answer.md's 95 % interval of an accuracy computed without its width (no caveat in the numbers)
+  file: src/vsd_study/vsd_study/analysis.py
+  find: "return (max(0.0, centre - half), min(1.0, centre + half))"
+  replace: "return (max(0.0, centre), min(1.0, centre))"
+  tests: [src/vsd_study/test/test_analysis.py]

@@ -13,8 +13,10 @@ setup(
         ('share/' + package_name, ['package.xml']),
         # The committed study results (docs/study/<name>/results.csv + the study file it ran),
         # so an installed demo reads the measured regions from share/vsd_study/study/<name>.
-        ('share/' + package_name + '/study/fig2', sorted(glob('../../docs/study/fig2/*.csv')
-                                                          + glob('../../docs/study/fig2/*.yaml'))),
+        # fig2 for the demo's overshoot verdict, the shipped arms' for its per-arm rows.
+        *[('share/' + package_name + '/study/' + name, sorted(glob(f'../../docs/study/{name}/*.csv')
+                                                               + glob(f'../../docs/study/{name}/*.yaml')))
+          for name in ('fig2', 'gen3', 'iiwa14', 'panda')],
     ],
     install_requires=['setuptools'],
     zip_safe=True,

@@ -15,7 +15,8 @@ base frame; ZYX angles (yaw_h, pitch_h, roll_h) of R_h):
   first set-point out of its reach: elbow stretched, IK 4.8 cm short.)
 
 The arm runs start at rest at `home` (sim initial_state home) and use the arm file's
-`controller` gains (config/arms/<arm>.yaml; the law's defaults where it has none).
+`controller` gains (config/arms/<arm>.yaml; the law's defaults where it has none): the
+recommended gains of that arm's gain study (config/study_<arm>.yaml, docs/study/<arm>/).
 """
 from __future__ import annotations
 
@@ -166,4 +167,5 @@ def report_lines(results):
         out.append(f"| {r['arm']} | {r['run']} | {r['mode']} | {r['converged']} | {settle} | "
                    f"{r['overshoot_pct']:.2f} % | {r['peak_torque_ratio']:.2f} (joint {r['peak_joint']}) | "
                    f"{r['saturated_pct']:.1f} % | {'yes' if r['energy_never_rises'] else 'no'} | {final} |")
-    return out + ['']
+    from vsd_study import verdict
+    return out + [''] + verdict.arm_study_lines(sorted({r['arm'] for r in rows}))

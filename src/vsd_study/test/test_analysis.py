@@ -3,6 +3,7 @@ picks, and the answer's files."""
 import math
 
 import numpy as np
+import pytest
 
 from vsd_study import analysis, table
 
@@ -59,3 +60,22 @@ def test_analysis_finds_the_coordinates_and_writes_the_answer(tmp_path):
     assert 'zeta_p_total < 0.9' in text and '![regions.png](regions.png)' in text
     for f in ('maps.png', 'regions.png', 'pareto.png', 'analysis.json'):
         assert (tmp_path / f).stat().st_size > 1000
+
+
+def test_answer_is_titled_by_the_study_and_says_how_sure_its_rules_are(tmp_path):
+    """answer.md: the study's name as title (not the output folder), each accuracy with its 95 %
+    (Wilson) interval, and a caveat when few trials fitted the thresholds."""
+    assert analysis.wilson_interval(6, 6) == pytest.approx((0.6097, 1.0), abs=1e-4)
+    assert analysis.wilson_interval(50, 100) == pytest.approx((0.4038, 0.5962), abs=1e-4)
+    rng = np.random.default_rng(1)
+    rows = [_row(i, *rng.uniform(0.2, 2.0, 2), rng.uniform(0.2, 5.0)) for i in range(12)]
+    with table.Table(tmp_path / 'out_dir' / 'results.csv', list(rows[0])) as t:
+        for r in rows:
+            t.append(r)
+    study = tmp_path / 'tiny.yaml'
+    study.write_text('name: tiny_study\nanalysis: {threshold_pct: 1.0}\n')
+    text = analysis.write_analysis(tmp_path / 'out_dir' / 'results.csv', tmp_path / 'out_dir', study,
+                                   make_figures=False).read_text()
+    assert text.startswith('# Gain study: tiny_study\n'), text[:80]
+    assert '100.0 % right (95 % interval 76-100 %)' in text, text
+    assert '**Few trials (12):**' in text

@@ -90,6 +90,18 @@ def best_threshold(x, y):
     return float(acc_gt[k_gt]), cut(k_gt), '>'
 
 
+def rule_accuracy(res, rule, channel, tau=1.0):
+    """How often the threshold rule ``rule`` (``{column, side, threshold}``, e.g. another arm's
+    ``region_rule['position']``) predicts "overshoots in ``channel``" over the unsaturated
+    finished trials of ``res``: ``(accuracy, trials)``."""
+    ok = res.ok()
+    lin = [r for r, s in zip(ok, res.col('peak_torque_ratio', ok) > 1.0) if not s]
+    y = res.col(f'overshoot_{channel}_pct', lin) > tau
+    x = res.col(rule['column'], lin)
+    pred = (x < rule['threshold']) if rule['side'] == '<' else (x > rule['threshold'])
+    return (float((pred == y).mean()) if len(lin) else math.nan), len(lin)
+
+
 def pareto_front(ts, ov):
     """Indices of the trials no other trial beats in both settling time and overshoot (both
     minimised), sorted by settling time."""

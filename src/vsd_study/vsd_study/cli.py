@@ -68,7 +68,7 @@ def cmd_run(args):
     finally:
         executor.close()
     print(f'study {study.name}: {summary["run"]} trials run ({summary["failed"]} failed), '
-          f'{summary["resumed"]} already in {out / RESULTS}, {summary["wall_s"]:.0f} s')
+          f'{summary["resumed"]} already in {out / RESULTS}, {summary["wall_s"]:.1f} s')
     if summary.get('best'):
         print(f'best: {summary["best"]}')
     if not args.no_analysis:

@@ -540,7 +540,7 @@ def load_study(path, config_dir=None, trials=None):
     sampler = _sampler(path, doc.get('sampler', {'kind': 'grid'}))
     if trials is not None:
         if isinstance(trials, bool) or not isinstance(trials, int) or not 1 <= trials <= MAX_TRIALS:
-            raise StudyError(f'--trials must be an integer from 1 to {MAX_TRIALS}, got {trials!r}')
+            raise StudyError(f'{path}: --trials must be an integer from 1 to {MAX_TRIALS}, got {trials!r}')
         if sampler.kind == 'grid':
             raise StudyError(f'{path}: --trials: a grid study has no number of trials (its values '
                              f'or levels set it); give the grid fewer values instead')

@@ -184,3 +184,57 @@ def amend_claims(claims, runs_by_name, plan):
         else:
             out.append(c)
     return out if replaced else out + [new]
+
+
+# ---- the shipped arms' studies (config/study_<arm>.yaml, docs/study/<arm>/) --------------------
+def arm_study_rows(arms, paper=None):
+    """One row per arm with a committed study: its regions (shares of the unsaturated trials),
+    its own best threshold rule per channel with its accuracy, and the paper arm's rule (of
+    the fig2 study) applied to this arm's trials with its accuracy. Arms without a committed
+    study are left out."""
+    paper = paper or StudyResult()
+    pr = paper.summary['region_rule']
+    rows = []
+    for arm in arms:
+        try:
+            res = StudyResult(arm)
+        except FileNotFoundError:
+            continue
+        s = res.summary
+        n = max(1, s['linear_trials'])
+        rr = s['region_rule']
+        paper_rule = {ch: analysis.rule_accuracy(res.results, pr[ch], ch, s['threshold_pct'])[0]
+                      for ch in ('position', 'orientation')}
+        rows.append({'arm': arm, 'trials': s['trials'], 'linear_trials': s['linear_trials'],
+                     'shares': {k: s['regions'][k] / n for k in analysis.REGIONS},
+                     'rule': {ch: {**rr[ch]} for ch in ('position', 'orientation')},
+                     'paper_rule': {ch: {**pr[ch], 'accuracy_here': paper_rule[ch]} for ch in paper_rule},
+                     'recommended': s.get('recommended'), 'dir': str(res.dir)})
+    return rows
+
+
+def arm_study_lines(arms):
+    """The report's table of the shipped arms' studies (markdown lines; none without one)."""
+    try:
+        rows = arm_study_rows(arms)
+    except FileNotFoundError:
+        return []
+    if not rows:
+        return []
+    rule = analysis._rule_text
+    out = ['### Overshoot regions per arm (gain studies)', '',
+           "Each arm's study (`config/study_<arm>.yaml`, the Fig. 2 move by the rule above, Latin hypercube over "
+           "omega_p, omega_o, zeta_p, zeta_o, C0 and the start's self-motion; `docs/study/<arm>/`). Shares of the "
+           "unsaturated trials; the paper arm's rule is that of `docs/study/fig2/` applied to this arm's trials.", '',
+           '| arm | trials (unsaturated) | orientation only | position only | both | neither | its rule (accuracy) '
+           "| the paper arm's rule here |", '| --- | ---: | ---: | ---: | ---: | ---: | --- | --- |']
+    for r in rows:
+        sh = r['shares']
+        own = '; '.join(f"{ch}: {rule(r['rule'][ch])} ({100 * r['rule'][ch]['accuracy']:.0f} %)"
+                        for ch in ('position', 'orientation'))
+        theirs = '; '.join(f"{ch}: {rule(r['paper_rule'][ch])} ({100 * r['paper_rule'][ch]['accuracy_here']:.0f} %)"
+                           for ch in ('position', 'orientation'))
+        out.append(f"| {r['arm']} | {r['trials']} ({r['linear_trials']}) | {100 * sh['orientation_only']:.0f} % | "
+                   f"{100 * sh['position_only']:.0f} % | {100 * sh['both']:.0f} % | {100 * sh['neither']:.0f} % | "
+                   f"{own} | {theirs} |")
+    return out + ['']
