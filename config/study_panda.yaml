@@ -9,19 +9,19 @@ scenarios:
     start: {position: [0.306890567, 0.0, 0.590282052], orientation_zxy_deg: [135.0, 0.0, 180.0]}   # home
     setpoints:
       - {t: 0.0, position: [0.406890567, 0.0, 0.790282052], orientation_zxy_deg: [150.162433522, -35.396260137, -134.719114392]}
-duration: 3.0
+duration: 4.0
 base: vsd.yaml
 # Stated here (not taken from the arm file) so that new recommended gains there keep this
 # table's trial keys; every one of them is varied below anyway.
 gains: {kp: 150.0, cp: 25.0, ko: 5.0, co: 1.4, c0: 0.5}
 parameters:
-  omega_p: {range: [3.0, 30.0], scale: log}      # rad/s, sqrt(kp / m_p)
-  omega_o: {range: [3.0, 30.0], scale: log}      # rad/s, sqrt(ko / I_o)
+  omega_p: {range: [2.0, 10.0], scale: log}      # rad/s, sqrt(kp / m_p)
+  omega_o: {range: [2.0, 10.0], scale: log}      # rad/s, sqrt(ko / I_o)
   zeta_p: {range: [0.05, 2.0], scale: log}
   zeta_o: {range: [0.05, 2.0], scale: log}
   c0: {range: [0.05, 2.0], scale: log}           # N m s per joint
   self_motion_deg: {range: [-90.0, 90.0]}     # deg of joint-space arc along the null space of J (not S-R-S: vsd_study/start.py)
-sampler: {kind: lhs, trials: 150, seed: 13}
+sampler: {kind: lhs, trials: 120, seed: 13}
 metrics: [settling_time, overshoot, final_error, peak_torque, saturation, energy]
 analysis:
   threshold_pct: 1.0

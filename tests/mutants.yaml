@@ -666,3 +666,10 @@
   find: "return (max(0.0, centre - half), min(1.0, centre + half))"
   replace: "return (max(0.0, centre), min(1.0, centre))"
   tests: [src/vsd_study/test/test_analysis.py]
+
+- id: study-local-ray-token-notice
+  what: Ray's token-authentication notice printed for the study's private local instance
+  file: src/vsd_study/vsd_study/execute.py
+  find: "with _quiet('ray._private.authentication.authentication_token_setup'):"
+  replace: "with contextlib.nullcontext():"
+  tests: [src/vsd_study/test/test_study_run.py::test_ctrl_c_keeps_finished_trials_and_the_rerun_completes]

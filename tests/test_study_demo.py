@@ -50,3 +50,26 @@ def test_study_runs_through_the_nodes_agree_with_the_runner(tmp_path, result):
     c = verdict.claim(analyzed, plan, result)
     assert c['node_runs_agree'] and c['verdict'].startswith('reproduced only in a region'), c
     assert sum('agree' in n for n in c['numbers']) == 2
+
+
+def test_the_report_has_a_study_row_per_shipped_arm(result):
+    """Each shipped arm's committed study gives a row: its regions and, checked here by hand, the
+    paper arm's damping-ratio rule applied to this arm's unsaturated trials."""
+    import numpy as np
+    from vsd_core import description
+    rows = verdict.arm_study_rows(description.shipped_arms(), result)
+    assert [r['arm'] for r in rows] == list(description.shipped_arms())
+    paper = result.summary['region_rule']
+    for r in rows:
+        res = verdict.StudyResult(r['arm'])
+        assert r['trials'] == res.summary['trials'] and r['trials'] >= 100
+        ok = [t for t in res.results.ok() if not t['peak_torque_ratio'] > 1.0]
+        for ch in ('position', 'orientation'):
+            rule = paper[ch]
+            x = np.array([t[rule['column']] for t in ok])
+            pred = x < rule['threshold'] if rule['side'] == '<' else x > rule['threshold']
+            truth = np.array([t[f'overshoot_{ch}_pct'] > result.summary['threshold_pct'] for t in ok])
+            assert r['paper_rule'][ch]['accuracy_here'] == float((pred == truth).mean())
+        assert abs(sum(r['shares'].values()) - 1.0) < 1e-12
+    lines = verdict.arm_study_lines(description.shipped_arms())
+    assert sum(line.startswith(f'| {a} |') for a in description.shipped_arms() for line in lines) == 3

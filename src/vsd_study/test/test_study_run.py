@@ -186,6 +186,7 @@ def test_ctrl_c_keeps_finished_trials_and_the_rerun_completes(tmp_path):
             p.wait()
     assert p.returncode == 130, output
     assert 'interrupted:' in output and 'Traceback' not in output, output
+    assert 'Token authentication' not in output, output     # Ray's notice, not for a private instance
     header, kept = table.read(csv)
     assert 5 <= len(kept) < 40 and all(r['status'] == 'ok' for r in kept), output
     assert csv.read_text().endswith('\n')

@@ -107,8 +107,6 @@ def _remote_trial(study, scenario, point, index):
     return row
 
 
-# What a node needs besides Python: the pinned wheels the trials import (requirements.txt).
-NODE_REQUIREMENTS = ('numpy', 'mujoco', 'yaml')
 # The workspace's pure-Python packages a trial imports: shipped to every node of a cluster in
 # the job's runtime_env (py_modules), so a node needs only the wheels, not this workspace.
 SHIPPED_PACKAGES = ('vsd_study', 'vsd_core', 'vsd_controller', 'vsd_bag', 'vsd_ros')
