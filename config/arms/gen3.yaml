@@ -16,13 +16,18 @@ home_deg: [0.0, 15.0, 180.0, -130.0, 0.0, 55.0, 90.0]
 # value) leaves a margin of 30x.
 joint_armature: 0.1
 
-# Gains (the controller's parameters) that keep the test move unsaturated: the defaults (kp 400,
-# ko 40) ask more than the 39 N m of joints 2 and 4 and the 9 N m of the wrist (joint 6) in the
-# first 10 ms. Lower stiffness, damping scaled by sqrt(stiffness): peak torque 84 % of the limit
-# (joint 6), settling in 2.0 s.
+# Gains (the controller's parameters). kp, ko and c0 as before the gain study: the stiffest that
+# keep the test move unsaturated (the defaults, kp 400 and ko 40, ask more than the 39 N m of joints
+# 2 and 4 and the 9 N m of the wrist (joint 6) in the first 10 ms; peak torque 84 % of the limit).
+# cp from the gain study (config/study_gen3.yaml, docs/study/gen3/): on this arm position
+# overshoots where zeta_p_total < 0.98 (95 % right over its 113 unsaturated trials); the old cp 20 gave
+# zeta_p_total 0.94 and 3.3 % position overshoot at home. cp 26.1 puts it at 1.20: overshoot
+# 0.41 % / 0.37 %, settling 1.19 s in the 2 % band (was 1.38 s; to 1 mm / 0.1 deg 2.10 s, was 2.01 s), peak torque 84 % (checked from self-motion -60, 0,
+# 60 deg: <= 0.41 %). None of the study's own 120 trials settled to 1 mm / 0.1 deg within its 4 s
+# without overshoot.
 controller:
   kp: 100.0
-  cp: 20.0
+  cp: 26.1
   ko: 4.0
   co: 1.0
   c0: [0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5]

@@ -16,5 +16,16 @@ home_deg: [0.0, 30.0, 0.0, -60.0, 0.0, 90.0, 0.0]
 # 0.1 (the Panda's value) leaves a margin of 30x.
 joint_armature: 0.1
 
-# No per-arm gains: the defaults (config/vsd.yaml) keep the test move unsaturated, peak torque
-# 95 % of A6's 40 N m.
+# Gains (the controller's parameters), chosen by this arm's gain study (config/study_iiwa14.yaml,
+# docs/study/iiwa14/): of its 150 trials the 2 with no overshoot above 1 % in either channel,
+# within the torque limits, E never rising and converged within the 3 s; the faster (trial 40,
+# 0.96 s) does not settle from home within 5 s (ko 4.4 N m: 0.18 deg left), so this is the other,
+# trial 20 (from self-motion 22 deg: settling 0.99 s, overshoot 0.85 % / 0.00 %; from home, the
+# test move of config/arms/README.md: settling 2.10 s, peak torque 85 % of the limits).
+# Before the study: the law's defaults (kp 400, cp 40, ko 40, co 4, c0 0.5).
+controller:
+  kp: 1272.4
+  cp: 125.14
+  ko: 15.869
+  co: 1.5083
+  c0: [1.333, 1.333, 1.333, 1.333, 1.333, 1.333, 1.333]

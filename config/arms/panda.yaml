@@ -14,13 +14,18 @@ home_deg: [0.0, -45.0, 0.0, -135.0, 0.0, 90.0, 45.0]
 # (config/arms/README.md) converges with every value from 0 to 0.1 on this arm.
 joint_armature: 0.1
 
-# Gains (the controller's parameters) that keep the test move unsaturated: with the defaults
-# (kp 400, ko 40) the first 10 ms ask more than the wrist's 12 N m (joint 6) and joint 4's 87 N m.
-# Lower stiffness, damping scaled by sqrt(stiffness) to keep the damping ratio: peak torque
-# 84 % of the limit (joint 6), settling in 3.0 s.
+# Gains (the controller's parameters). kp, ko and c0 as before the gain study: the stiffest that
+# keep the test move unsaturated (the defaults, kp 400 and ko 40, ask more than the wrist's 12 N m
+# (joint 6) and joint 4's 87 N m in the first 10 ms; peak torque 84 % of the limit). cp from the
+# gain study (config/study_panda.yaml, docs/study/panda/): on this arm position overshoots where
+# zeta_p_total < 0.97 (97 % right over its 105 unsaturated trials; the paper's arm: 1.33); the old
+# cp 25 gave zeta_p_total 0.63 and 8.4 % position overshoot at home. cp 56 puts zeta_p_total at
+# 1.30, clear of both thresholds: overshoot 0.06 % / 0.00 %, settling
+# 1.42 s in the 2 % band (was 2.12 s; to 1 mm / 0.1 deg 2.37 s, was 3.04 s), peak torque 84 % (checked from self-motion -60, 0, 60 deg: <= 0.07 %). None
+# of the study's own 120 trials settled to 1 mm / 0.1 deg within its 4 s without overshoot.
 controller:
   kp: 150.0
-  cp: 25.0
+  cp: 56.0
   ko: 5.0
   co: 1.4
   c0: [0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5]
