@@ -63,6 +63,9 @@ def test_the_report_has_a_study_row_per_shipped_arm(result):
     for r in rows:
         res = verdict.StudyResult(r['arm'])
         assert r['trials'] == res.summary['trials'] and r['trials'] >= 100
+        # The table belongs to its study file as it is now (new arm-file gains keep its keys).
+        from vsd_study import execute
+        assert execute.remaining(spec.load_study(res.dir / 'study.yaml'), res.dir / 'results.csv') == 0
         ok = [t for t in res.results.ok() if not t['peak_torque_ratio'] > 1.0]
         for ch in ('position', 'orientation'):
             rule = paper[ch]
