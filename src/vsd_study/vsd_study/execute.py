@@ -205,8 +205,6 @@ class RayExecutor:
                     # What `ray start --head` does with a token at hand: token mode. A client
                     # without it is refused by such a head ("InvalidAuthToken").
                     _enable_token_mode()
-                # Ray's core logs each refused retry (~20 lines in 20 s); one message follows.
-                os.environ.setdefault('RAY_BACKEND_LOG_LEVEL', 'error')
                 ray.init(address=address, runtime_env=self.runtime_env(), **kwargs)
             else:
                 # A private instance: Ray's default token authentication stays on; its notice

@@ -435,6 +435,7 @@ def _arm_parameters(path, field, config_dir):
             files.append(f)
     return params, files
 
+
 def default_config_dir():
     return Path(core_arm.default_config_dir())
 
@@ -585,7 +586,8 @@ def load_study(path, config_dir=None, trials=None):
         raise _err(path, 'analysis', 'must be a mapping')
 
     study = Study(name=name, path=str(path), arm=str(arm_field), arm_path=str(arm_path),
-                  arm_sha256=arm_sha, model=arm.model, reach=arm.reach, arm_label=arm.label, scenarios=scenarios, duration=duration, base_params=base,
+                  arm_sha256=arm_sha, model=arm.model, reach=arm.reach, arm_label=arm.label,
+                  scenarios=scenarios, duration=duration, base_params=base,
                   parameters=parameters, sampler=sampler, metrics=tuple(metrics),
                   objective=objective, analysis=analysis)
     # The start of every scenario must be reachable (IK) before anything starts.

@@ -129,7 +129,9 @@ def _null_space_walk(model, x, R, q_ref, angle_deg):
     target = math.radians(abs(angle_deg))
     sign = 1.0 if angle_deg > 0 else -1.0
     q, n, walked = q_ref.copy(), None, 0.0
-    while walked < target - 1e-12:
+    for _ in range(int(4 * math.degrees(target) / NULL_STEP_DEG) + 4):   # a bounded walk
+        if walked >= target - 1e-12:
+            return q
         h = min(math.radians(NULL_STEP_DEG), target - walked)
         n = null_space_direction(model, q, n)
         q_next = q + sign * h * n
@@ -143,7 +145,10 @@ def _null_space_walk(model, x, R, q_ref, angle_deg):
             raise SelfMotionError(f'self_motion_deg = {angle_deg:g}: {exc}') from None
         walked += float(np.linalg.norm(q_next - q))
         q = q_next
-    return q
+    if walked >= target - 1e-12:
+        return q
+    raise SelfMotionError(f'self_motion_deg = {angle_deg:g}: the walk along the null space stalled '
+                          f'at {sign * math.degrees(walked):.1f} deg (a singular pose?)')
 
 
 def _axis(s, w):
