@@ -44,15 +44,22 @@ os.environ.setdefault('RCUTILS_COLORIZED_OUTPUT', '0')
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
-VSD = str(REPO / 'config' / 'vsd.yaml')
-FIG2 = str(REPO / 'config' / 'fig2.yaml')
+# The tree under test: this one, or with --measure-tree the baseline's (its install and config,
+# measured by this tree's bench code and meters: --baseline)
+ROOT = Path(os.environ.get('VSD_BENCH_TREE', REPO))
+VSD = str(ROOT / 'config' / 'vsd.yaml')
+FIG2 = str(ROOT / 'config' / 'fig2.yaml')
 START_POSE = ['-p', 'initial_state:=pose', '-p', 'initial_position:=[0.25, -0.31, 0.1]',
               '-p', 'initial_orientation_zxy_deg:=[90.0, -30.0, 0.0]']
 sys.path.insert(0, str(HERE))          # bench_core, bench_bag, bench_floor
 sys.path.insert(0, str(REPO / 'tests'))   # harness: the processes and waits the tests use
+import harness  # noqa: E402
 from harness import Process, busy_loops, spin_until  # noqa: E402
+import stepcost  # noqa: E402
 
-SECTIONS = ('bare', 'inproc', 'floor', 'multiproc', 'realtime', 'bag', 'study', 'demo')
+harness.INSTALL = str(ROOT / 'ros2_ws' / 'install')
+
+SECTIONS = ('bare', 'inproc', 'floor', 'multiproc', 'realtime', 'slow', 'bag', 'study', 'demo')
 # demo_plan: None = the whole of config/demo.yaml as `make demo` runs it; else (the first n runs
 # of it, each for duration s)
 FULL = dict(bare_steps=20_000, inproc_s=5.0, floor_rounds=3, floor_s=3.0, multiproc_s=8.0,
@@ -63,7 +70,7 @@ QUICK = dict(bare_steps=3_000, inproc_s=1.5, floor_rounds=2, floor_s=1.0, multip
              analysis_msgs=100_000, study_trials=8,
              demo_plan=(2, 1.0))
 TARGETS = {   # issue 7; a figure without a target is informative
-    'lockstep_inproc_rtf': ('>=', 10.0),
+    'lockstep_inproc_rtf': ('>=', 15.0),   # issue 21 (issue 7: 10)
     'lockstep_multiproc_rtf': ('>=', 2.0),
     'ros_overhead_ratio': ('<=', 2.0),
     'realtime_rtf': ('~', 1.0),
@@ -77,11 +84,30 @@ TARGETS = {   # issue 7; a figure without a target is informative
     'realtime_overload_command_age_us.max': ('<=', 5000.0),
     'realtime_overload_recorder_lost_messages': ('<=', 0),
     'paced_rtf': ('~', 1.0),
-    'lockstep_vs_floor': ('>=', 0.8),    # issue 17
+    'lockstep_vs_floor': ('>=', 0.8),    # issue 17 (issue 21 asks >= 0.6)
+    # issue 21: thread CPU time per step inside each process (bench/stepcost.py), real-time run
+    'step_cost_us.controller.p50': ('<=', 20.0),
+    'sim_beyond_mj_step_us.p50': ('<=', 15.0),
+    'realtime_late_commands_pct': ('<=', 1.0),
+    'realtime_skipped_states_pct': ('<=', 1.0),
+    'realtime_overload_late_commands_pct': ('<=', 5.0),
+    'paced_all_in_one_cores': ('<=', 0.15),
+    # issue 21 deliverable 4: the machine emulated 3x slower
+    'slow_lockstep_3proc_rtf': ('>=', 1.0),
+    'slow_realtime_command_age_us.p99': ('<=', 3000.0),
+    'slow_realtime_late_commands_pct': ('<=', 5.0),
 }
 
 
 # ---- machine -------------------------------------------------------------------------------
+def _describe(tree):
+    try:
+        return subprocess.run(['git', 'describe', '--always', '--dirty'], cwd=tree,
+                              capture_output=True, text=True, timeout=10).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return ''
+
+
 def machine():
     import importlib.metadata
     import mujoco
@@ -92,17 +118,12 @@ def machine():
                      if line.startswith('model name'))
     except (OSError, StopIteration):
         pass
-    try:
-        commit = subprocess.run(['git', 'describe', '--always', '--dirty'], cwd=REPO,
-                                capture_output=True, text=True, timeout=10).stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        commit = ''
     return {
         'cores': os.cpu_count(), 'cpu_model': model, 'machine': platform.machine(),
         'kernel': platform.release(), 'python': platform.python_version(),
         'rclpy': importlib.metadata.version('ros-jazzy-rclpy'),
         'rmw': os.environ.get('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp'),
-        'mujoco': mujoco.__version__, 'numpy': numpy.__version__, 'commit': commit,
+        'mujoco': mujoco.__version__, 'numpy': numpy.__version__, 'commit': _describe(ROOT),
         'load_average_at_start': [round(v, 2) for v in os.getloadavg()],
     }
 
@@ -127,12 +148,15 @@ def _percentiles_us(samples_ns):
     return {'p50': round(float(p50), 1), 'p99': round(float(p99), 1), 'max': round(float(a.max()), 1)}
 
 
-def lockstep_inproc(kind, seconds):
-    """Fig. 2 scenario, the three nodes on one `kind` executor, for `seconds` of wall time."""
+def lockstep_inproc(kind, seconds, meter=False):
+    """Fig. 2 scenario, the three nodes on one `kind` executor, for `seconds` of wall time;
+    with `meter`, each node's step cost (bench/stepcost.py) too."""
     import rclpy
     from vsd_bringup.system import System
     ctx = rclpy.Context()
     rclpy.init(context=ctx)
+    if meter:
+        stepcost.install()
     try:
         system = System(param_files=[VSD, FIG2], context=ctx, executor=kind)
         system.run_until(0.05, timeout=60.0)              # set-point in, stepping
@@ -154,15 +178,18 @@ def lockstep_inproc(kind, seconds):
         system.close()
     finally:
         rclpy.try_shutdown(context=ctx)
-    return {'steps_per_s': round(steps / elapsed), 'round_trip_us': _percentiles_us(rtt[1:])}
+        cost = stepcost.summary() if meter else {}
+        stepcost.uninstall()
+    return {'steps_per_s': round(steps / elapsed), 'round_trip_us': _percentiles_us(rtt[1:]), **cost}
 
 
 def bench_inproc(cfg):
     out = {'lockstep_inproc_steps_per_s': {}, 'lockstep_inproc_round_trip_us': {}}
     for kind in ('events', 'single'):
-        r = lockstep_inproc(kind, cfg['inproc_s'])
-        out['lockstep_inproc_steps_per_s'][kind] = r['steps_per_s']
-        out['lockstep_inproc_round_trip_us'][kind] = r['round_trip_us']
+        r = lockstep_inproc(kind, cfg['inproc_s'], meter=kind == 'events')
+        out['lockstep_inproc_steps_per_s'][kind] = r.pop('steps_per_s')
+        out['lockstep_inproc_round_trip_us'][kind] = r.pop('round_trip_us')
+        out.update({f'lockstep_inproc_{k}': v for k, v in r.items()})
     out['lockstep_inproc_default_executor'] = 'events'
     out['lockstep_inproc_rtf'] = round(out['lockstep_inproc_steps_per_s']['events'] / 1000.0, 2)
     return out
@@ -204,17 +231,37 @@ def bench_floor_section(cfg):
 
 
 # ---- processes -----------------------------------------------------------------------------
+@contextlib.contextmanager
+def _environ(env):
+    """os.environ = `env` for the processes started inside (harness.Process copies it)."""
+    saved = dict(os.environ)
+    os.environ.clear()
+    os.environ.update(env)
+    try:
+        yield
+    finally:
+        os.environ.clear()
+        os.environ.update(saved)
+
+
 class Processes:
     """Node executables started as `ros2 run` would (tests/harness.py), logs in a temp dir,
-    SIGINT on exit."""
+    SIGINT on exit; each measures its step cost into the temp dir (bench/stepcost.py)."""
 
     def __init__(self, tmp):
         self.tmp, self.procs = Path(tmp), []
+        self.cost_dir = self.tmp / 'stepcost'
+        self.cost_dir.mkdir(exist_ok=True)
 
     def start(self, pkg, exe, *args):
-        p = Process(pkg, exe, args, self.tmp / f'{exe}-{len(self.procs)}.log')
+        with _environ(stepcost.environment(self.cost_dir)):
+            p = Process(pkg, exe, args, self.tmp / f'{exe}-{len(self.procs)}.log')
         self.procs.append(p)
         return p
+
+    def step_cost(self):
+        """The step cost the stopped processes wrote (bench/stepcost.py), {} if none."""
+        return stepcost.collect(self.cost_dir) if any(self.cost_dir.glob('*.json')) else {}
 
     def stop(self):
         for p in self.procs:             # all asked at once, then each waited for
@@ -270,36 +317,41 @@ def _rate(windows):
     return (b.steps - a.steps) / (t1 - t0), (b.sim_time - a.sim_time) / (t1 - t0)
 
 
-def lockstep_multiproc(seconds, with_goal):
+def lockstep_multiproc(seconds, with_goal, busy=None):
+    """(steps/s, RTF, step cost) of lockstep as two processes (three `with_goal`); `busy`: a
+    context of busy loops around it (the slow-machine emulation)."""
     tmp = tempfile.mkdtemp(prefix='vsd_bench_mp_')
     procs, watch = Processes(tmp), StatusWatch()
     try:
-        if with_goal:      # the Fig. 2 scenario, as the demo runs it
-            ros = ['--ros-args', '--params-file', VSD, '--params-file', FIG2]
-            procs.start('vsd_sim', 'sim_node', *ros)
-            procs.start('vsd_controller', 'controller_node', *ros)
-            procs.start('vsd_controller', 'goal_node', *ros)
-        else:              # the controller holds the start pose: the same work per step
-            ros = ['--ros-args', '--params-file', VSD]
-            procs.start('vsd_sim', 'sim_node', *ros, *START_POSE)
-            procs.start('vsd_controller', 'controller_node', *ros)
-        windows = watch.stepping_windows(max(2, round(seconds)), 60.0)
-        steps_per_s, rtf = _rate(windows)
+        with busy or contextlib.nullcontext():
+            if with_goal:      # the Fig. 2 scenario, as the demo runs it
+                ros = ['--ros-args', '--params-file', VSD, '--params-file', FIG2]
+                procs.start('vsd_sim', 'sim_node', *ros)
+                procs.start('vsd_controller', 'controller_node', *ros)
+                procs.start('vsd_controller', 'goal_node', *ros)
+            else:              # the controller holds the start pose: the same work per step
+                ros = ['--ros-args', '--params-file', VSD]
+                procs.start('vsd_sim', 'sim_node', *ros, *START_POSE)
+                procs.start('vsd_controller', 'controller_node', *ros)
+            windows = watch.stepping_windows(max(2, round(seconds)), 60.0)
+            steps_per_s, rtf = _rate(windows)
     except RuntimeError as e:
         raise RuntimeError(f'{e}\n{procs.logs()}') from None
     finally:
         watch.close()
         procs.stop()
+        cost = procs.step_cost()
         shutil.rmtree(tmp, ignore_errors=True)
-    return round(steps_per_s), round(rtf, 2)
+    return round(steps_per_s), round(rtf, 2), cost
 
 
 def bench_multiproc(cfg):
-    steps, rtf = lockstep_multiproc(cfg['multiproc_s'], with_goal=False)
-    steps3, rtf3 = lockstep_multiproc(cfg['multiproc_s'], with_goal=True)
+    steps, rtf, _ = lockstep_multiproc(cfg['multiproc_s'], with_goal=False)
+    steps3, rtf3, cost = lockstep_multiproc(cfg['multiproc_s'], with_goal=True)
     return {'lockstep_multiproc_steps_per_s': steps, 'lockstep_multiproc_rtf': rtf,
             'lockstep_multiproc_with_goal_steps_per_s': steps3,
-            'lockstep_multiproc_with_goal_rtf': rtf3}
+            'lockstep_multiproc_with_goal_rtf': rtf3,
+            **{f'lockstep_multiproc_with_goal_{k}': v for k, v in cost.items()}}
 
 
 # ---- real time -----------------------------------------------------------------------------
@@ -344,22 +396,22 @@ def _us(seconds):
     return round(1e6 * float(seconds), 1)
 
 
-def realtime_run(cfg, seconds, overload=False):
+def realtime_run(cfg, seconds, busy=None, sim_params=()):
     """Sim (realtime), controller, goal and recorder as processes for `seconds` (+ start-up);
-    with `overload`, a busy loop on every core from before the start to the end."""
+    `busy`: a context of busy loops from before the start to the end (overload, the slow
+    machine); `sim_params`: more NAME:=VALUE for the sim."""
     import numpy as np
     tmp = tempfile.mkdtemp(prefix='vsd_bench_rt_')
     procs, watch = Processes(tmp), StatusWatch()
     bag = Path(tmp) / 'bag'
-    busy = busy_loops(seconds + 90.0) if overload else contextlib.nullcontext()
     try:
-        with busy:
+        with busy or contextlib.nullcontext():
             ros = ['--ros-args', '--params-file', VSD, '--params-file', FIG2]
             procs.start('vsd_bag', 'record', '-o', str(bag), '--no-parameters')
             procs.start('vsd_controller', 'controller_node', *ros)
             procs.start('vsd_controller', 'goal_node', *ros)
             procs.start('vsd_sim', 'sim_node', *ros, '-p', 'mode:=realtime',
-                        *[a for kv in cfg.get('realtime_sim_params', ()) for a in ('-p', kv)])
+                        *[a for kv in (*cfg.get('realtime_sim_params', ()), *sim_params) for a in ('-p', kv)])
             windows = watch.stepping_windows(max(2, round(seconds)), 60.0)
             controller = list(watch.controller)
     except RuntimeError as e:
@@ -367,6 +419,7 @@ def realtime_run(cfg, seconds, overload=False):
     finally:
         watch.close()
         procs.stop()
+    cost = procs.step_cost()
     try:
         missing = _missing_stamps(bag, ['/joint_states', '/effort_command', '/controller/state'],
                                   windows[0][1].sim_time, windows[-1][1].sim_time)
@@ -399,7 +452,11 @@ def realtime_run(cfg, seconds, overload=False):
         'recorder_lost_messages': len(missing['/joint_states']) + len(cmd ^ state),
         'recorder_missing_by_topic': {t: len(v) for t, v in missing.items()},
         'unanswered_states': len(cmd & state),
+        **cost,
     }
+    steps = max(out['steps'], 1)     # the issue 21 targets are shares of the steps
+    out['late_commands_pct'] = round(100.0 * out['late_commands'] / steps, 2)
+    out['skipped_states_pct'] = round(100.0 * out['skipped_states'] / steps, 2)
     timed = [m for m in controller if m.states_answered > 0]
     if timed:
         out['controller_compute_us'] = {'p50': _us(np.median([m.compute_time_p50 for m in timed])),
@@ -436,7 +493,7 @@ def bench_realtime(cfg):
     late, bare_missed = timing_loop(cfg['realtime_s'])
     bare_p50, bare_p99 = np.percentile(late, [50, 99]) * 1e6
     idle = realtime_run(cfg, cfg['realtime_s'])
-    overload = realtime_run(cfg, cfg['overload_s'], overload=True)
+    overload = realtime_run(cfg, cfg['overload_s'], busy=busy_loops(cfg['overload_s'] + 90.0))
     out = {f'realtime_{k}': v for k, v in idle.items()}
     out.update({
         'timing_loop_period_jitter_us': {'p50': round(float(bare_p50), 1), 'p99': round(float(bare_p99), 1),
@@ -446,9 +503,85 @@ def bench_realtime(cfg):
         'recorder_lost_messages': out.pop('realtime_recorder_lost_messages'),
         'recorder_missing_by_topic': out.pop('realtime_recorder_missing_by_topic'),
     })
+    # issue 21: the step cost of each process, in the run a user's nodes make
+    out.update({k: out.pop(f'realtime_{k}') for k in stepcost.KEYS if f'realtime_{k}' in out})
     out.update({f'realtime_overload_{k}': v for k, v in overload.items()})
     out['paced_rtf'] = paced_lockstep(cfg['paced_s'], 1.0)
     out['paced_rtf_asked'] = 1.0
+    out['paced_all_in_one_cores'] = paced_all_in_one_cores(cfg['paced_s'])
+    return out
+
+
+def _cpu_s(pid):
+    """User + system CPU time of process `pid` so far (all its threads), s."""
+    fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+def paced_all_in_one_cores(seconds):
+    """An idle `all_in_one` (Fig. 2 YAML; paced lockstep at real_time_factor 1, its default)
+    as a user starts it: its CPU time over `seconds` of wall time once stepping, in cores."""
+    tmp = tempfile.mkdtemp(prefix='vsd_bench_aio_')
+    procs, watch = Processes(tmp), StatusWatch()
+    try:
+        p = procs.start('vsd_bringup', 'all_in_one', '--ros-args', '--params-file', VSD,
+                        '--params-file', FIG2)
+        watch.stepping_windows(1, 60.0)
+        c0, t0 = _cpu_s(p.popen.pid), time.monotonic()
+        watch.spin_until(lambda: time.monotonic() - t0 >= seconds, seconds + 10.0)
+        cores = (_cpu_s(p.popen.pid) - c0) / (time.monotonic() - t0)
+    except RuntimeError as e:
+        raise RuntimeError(f'{e}\n{procs.logs()}') from None
+    finally:
+        watch.close()
+        procs.stop()
+        shutil.rmtree(tmp, ignore_errors=True)
+    return round(cores, 3)
+
+
+# ---- a machine 3x slower, emulated ------------------------------------------------------------
+@contextlib.contextmanager
+def busy_per_core(n, seconds):
+    """`n` busy-loop processes per core at normal priority (the nodes' own; the sim's
+    SCHED_FIFO is turned off in these runs), each ending itself after `seconds`."""
+    code = f'import time\nt = time.monotonic() + {seconds}\nwhile time.monotonic() < t: pass\n'
+    procs = [subprocess.Popen([sys.executable, '-c', code]) for _ in range(n * (os.cpu_count() or 2))]
+    try:
+        yield procs
+    finally:
+        for p in procs:
+            p.kill()
+            p.wait()
+
+
+def _loop_s(loops=3_000_000):
+    t0 = time.perf_counter()
+    x = 0
+    for i in range(loops):
+        x += i
+    return time.perf_counter() - t0
+
+
+def slowdown(n):
+    """Wall time of a plain Python loop beside `n` busy loops per core / alone: how much slower
+    the emulated machine is."""
+    alone = _loop_s()
+    with busy_per_core(n, 120.0):
+        time.sleep(0.5)
+        busy = _loop_s()
+    return round(busy / alone, 2)
+
+
+def bench_slow(cfg):
+    """Issue 21 deliverable 4: two busy loops per core beside the nodes (each process gets about
+    a third of a core: a machine ~3x slower): lockstep as three processes, then real time with
+    the recorder (the sim's SCHED_FIFO off: equal priority)."""
+    out = {'slow_busy_loops_per_core': 2, 'slow_factor': slowdown(2)}
+    steps, rtf, _ = lockstep_multiproc(cfg['multiproc_s'], True, busy=busy_per_core(2, cfg['multiproc_s'] + 90.0))
+    out.update(slow_lockstep_3proc_steps_per_s=steps, slow_lockstep_3proc_rtf=rtf)
+    rt = realtime_run(cfg, cfg['overload_s'], busy=busy_per_core(2, cfg['overload_s'] + 90.0),
+                      sim_params=['realtime_priority:=0'])
+    out.update({f'slow_realtime_{k}': v for k, v in rt.items()})
     return out
 
 
@@ -513,7 +646,7 @@ def bench_demo_section(cfg):
         tmp = tempfile.mkdtemp(prefix='vsd_bench_demo_')
         try:
             t0 = time.monotonic()
-            p = subprocess.run([str(REPO / 'ros2_ws' / 'install' / 'vsd_bringup' / 'lib' / 'vsd_bringup' / 'demo'),
+            p = subprocess.run([str(ROOT / 'ros2_ws' / 'install' / 'vsd_bringup' / 'lib' / 'vsd_bringup' / 'demo'),
                                 *args, '--jobs', str(n), '-o', tmp], capture_output=True, text=True,
                                timeout=3600)
             wall = time.monotonic() - t0
@@ -578,6 +711,17 @@ def _rows():
                                                 'realtime_controller_compute_us.p99')),
         ('  recorder lost messages', 'recorder_lost_messages'),
         ('  states the controller did not answer', 'realtime_unanswered_states'),
+        ('  late commands, % of steps', 'realtime_late_commands_pct'),
+        ('  skipped states, % of steps', 'realtime_skipped_states_pct'),
+        ('step cost (thread CPU per step), us: sim p50', 'step_cost_us.sim.p50'),
+        ('  sim p99', 'step_cost_us.sim.p99'),
+        ('  sim beyond mj_step p50', 'sim_beyond_mj_step_us.p50'),
+        ('  controller p50', 'step_cost_us.controller.p50'),
+        ('  controller p99', 'step_cost_us.controller.p99'),
+        ('  goal p50 / p99', ('step_cost_us.goal.p50', 'step_cost_us.goal.p99')),
+        ('  recorder p50 / p99 (its 3 callbacks)', ('step_cost_us.recorder.p50', 'step_cost_us.recorder.p99')),
+        ('  in-process lockstep: sim / controller p50', ('lockstep_inproc_step_cost_us.sim.p50',
+                                                         'lockstep_inproc_step_cost_us.controller.p50')),
         ('real time, busy loop on every core: seconds', 'realtime_overload_seconds'),
         ('  missed cycles / RTF', ('realtime_overload_missed_cycles', 'realtime_overload_rtf')),
         ('  command age p50 / p99, us', ('realtime_overload_command_age_us.p50',
@@ -587,10 +731,18 @@ def _rows():
                                                                'realtime_overload_expired_steps',
                                                                'realtime_overload_skipped_states')),
         ('  recorder lost messages', 'realtime_overload_recorder_lost_messages'),
+        ('  late commands, % of steps', 'realtime_overload_late_commands_pct'),
         ('paced lockstep, factor reached (asked 1.0)', 'paced_rtf'),
+        ('idle paced all_in_one, cores', 'paced_all_in_one_cores'),
+        ('3x slower (2 busy loops per core): factor', 'slow_factor'),
+        ('  lockstep 3 processes RTF', 'slow_lockstep_3proc_rtf'),
+        ('  real time: command age p99, us', 'slow_realtime_command_age_us.p99'),
+        ('  real time: late commands, % of steps', 'slow_realtime_late_commands_pct'),
+        ('  real time: skipped states, % of steps', 'slow_realtime_skipped_states_pct'),
         ('recorder, msgs/s', 'recorder_msgs_per_s'),
         ('raw MCAP writer, msgs/s', 'raw_mcap_msgs_per_s'),
         ('analysis read, msgs/s', 'analyze_msgs_per_s'),
+        ('study trials/s, serial / Ray', ('study_trials_per_s.serial', 'study_trials_per_s.ray')),
         ('make demo wall, one run at a time, s', 'demo_wall_s_serial'),
         ('make demo wall, --jobs = cores, s', 'demo_wall_s_parallel'),
         ('  speed-up (serial / parallel)', 'demo_parallel_speedup'),
@@ -599,16 +751,24 @@ def _rows():
     return rows
 
 
+def _text(results, key):
+    if isinstance(key, tuple):
+        return ' / '.join('-' if v is None else f'{v:g}' for v in (_get(results, k) for k in key))
+    v = _get(results, key)
+    return '-' if v is None else (f'{v:,.0f}' if isinstance(v, (int, float)) and abs(v) >= 1000 else f'{v:g}')
+
+
 def _cells(results):
-    """(label, value text, verdict) per row of the table."""
+    """(label, value text, baseline text, verdict) per row of the table; the baseline's
+    column: the same figure of --baseline's tree in the same run ('' without one)."""
+    base = results.get('baseline')
     for label, key in _rows():
-        if isinstance(key, tuple):
-            vals = [_get(results, k) for k in key]
-            yield label, ' / '.join('-' if v is None else f'{v:g}' for v in vals), ''
-        else:
-            v = _get(results, key)
-            text = '-' if v is None else (f'{v:,.0f}' if isinstance(v, (int, float)) and abs(v) >= 1000 else f'{v:g}')
-            yield label, text, _verdict(key, v)
+        verdict = '' if isinstance(key, tuple) else _verdict(key, _get(results, key))
+        yield label, _text(results, key), '' if base is None else _text(base, key), verdict
+
+
+def _base_name(results):
+    return results.get('baseline', {}).get('commit', 'baseline')
 
 
 def _machine_line(results):
@@ -620,15 +780,47 @@ def _machine_line(results):
 
 
 def table(results):
-    lines = [f"{'figure':42s} {'value':>16s}  vs target", '-' * 76]
-    lines += [f'{label:42s} {text:>16s}  {verdict}' for label, text, verdict in _cells(results)]
+    base = f'{_base_name(results)[:16]:>16s} ' if 'baseline' in results else ''
+    lines = [f"{'figure':46s} {'value':>16s} {base} vs target", '-' * (80 + len(base))]
+    lines += [f'{label:46s} {text:>16s} {f"{b:>16s} " if base else ""} {verdict}'
+              for label, text, b, verdict in _cells(results)]
     return '\n'.join(lines + ['machine: ' + _machine_line(results)])
 
 
 def markdown_table(results):
-    lines = ['| figure | value | vs target |', '| --- | ---: | --- |']
-    lines += [f"| {label.strip()} | {text} | {verdict} |" for label, text, verdict in _cells(results)]
+    base = 'baseline' in results
+    head = f' {_base_name(results)} (same run) |' if base else ''
+    lines = [f'| figure | value |{head} vs target |', f"| --- | ---: |{' ---: |' if base else ''} --- |"]
+    lines += [f"| {label.strip()} | {text} |{f' {b} |' if base else ''} {verdict} |"
+              for label, text, b, verdict in _cells(results)]
     return '\n'.join(lines + ['', f'Machine: {_machine_line(results)}.'])
+
+
+# Not figures of the baseline's own (its run's bookkeeping)
+_BASELINE_SKIP = ('quick', 'machine', 'realtime_sim_params', 'started', 'section_seconds',
+                  'total_seconds', 'targets')
+# The tree-specific environment a baseline run must not inherit (its with-env.sh sets its own)
+_TREE_ENV = ('PYTHONPATH', 'AMENT_PREFIX_PATH', 'CMAKE_PREFIX_PATH', 'COLCON_PREFIX_PATH',
+             'LD_LIBRARY_PATH', 'VIRTUAL_ENV', '_ROS_WHEELS_BOOTSTRAP_COMPLETE', stepcost.ENV)
+
+
+def measure_baseline(tree, section, opts):
+    """`section` measured in `tree` (another worktree, `make setup` done there) by this
+    bench's code and meters, through the tree's own environment (scripts/with-env.sh)."""
+    tree = Path(tree).resolve()
+    env = {k: v for k, v in os.environ.items() if k not in _TREE_ENV}
+    env['VSD_BENCH_TREE'] = str(tree)
+    with tempfile.TemporaryDirectory(prefix='vsd_bench_base_') as tmp:
+        out = Path(tmp) / 'baseline.json'
+        cmd = [str(tree / 'scripts' / 'with-env.sh'), 'python', str(Path(__file__).resolve()),
+               '--only', section, '--out', str(out), *(['--quick'] if opts.quick else []),
+               *(['--realtime-seconds', str(opts.realtime_seconds)] if opts.realtime_seconds else []),
+               *[a for kv in opts.sim_param for a in ('--sim-param', kv)]]
+        p = subprocess.run(cmd, env=env, cwd=tree, capture_output=True, text=True, timeout=7200)
+        if p.returncode != 0:
+            return {f'{section}_error': p.stderr[-2000:]}
+        data = json.loads(out.read_text())
+    return {k: v for k, v in data.items() if k not in _BASELINE_SKIP}
 
 
 def main(argv=None):
@@ -640,6 +832,9 @@ def main(argv=None):
     p.add_argument('--sim-param', action='append', default=[], metavar='NAME:=VALUE',
                    help='extra sim parameter for the real-time run (repeatable)')
     p.add_argument('--markdown', metavar='JSON', help='print the table of a results file as markdown and exit')
+    p.add_argument('--baseline', metavar='TREE',
+                   help='measure each section in this worktree too (an older commit, after `make setup` '
+                        'there), right after this tree\'s: its figures beside, in the same run')
     opts = p.parse_args(argv)
     if opts.markdown:
         print(markdown_table(json.loads(Path(opts.markdown).read_text())))
@@ -651,17 +846,23 @@ def main(argv=None):
     results = {'quick': opts.quick, 'machine': machine(), 'realtime_sim_params': opts.sim_param,
                'started': time.strftime('%Y-%m-%dT%H:%M:%S%z')}
     runners = {'bare': bench_bare, 'inproc': bench_inproc, 'floor': bench_floor_section,
-               'multiproc': bench_multiproc, 'realtime': bench_realtime, 'bag': bench_bag_section,
+               'multiproc': bench_multiproc, 'realtime': bench_realtime, 'slow': bench_slow,
+               'bag': bench_bag_section,
                'study': bench_study_section, 'demo': bench_demo_section}
     t_start = time.monotonic()
     for name in sections:
         t0 = time.monotonic()
         print(f'bench: {name} ...', file=sys.stderr, flush=True)
         results.update(runners[name](cfg))
+        if opts.baseline:
+            print(f'bench: {name} (baseline {opts.baseline}) ...', file=sys.stderr, flush=True)
+            base = results.setdefault('baseline', {'tree': opts.baseline, 'commit': _describe(opts.baseline)})
+            base.update(measure_baseline(opts.baseline, name, opts))
         results.setdefault('section_seconds', {})[name] = round(time.monotonic() - t0, 1)
-    if 'bare_loop_steps_per_s' in results and 'lockstep_inproc_steps_per_s' in results:
-        results['ros_overhead_ratio'] = round(
-            results['bare_loop_steps_per_s'] / results['lockstep_inproc_steps_per_s']['events'], 2)
+    for r in (results, results.get('baseline', {})):
+        if 'bare_loop_steps_per_s' in r and 'lockstep_inproc_steps_per_s' in r:
+            r['ros_overhead_ratio'] = round(
+                r['bare_loop_steps_per_s'] / r['lockstep_inproc_steps_per_s']['events'], 2)
     results['machine']['load_average_at_end'] = [round(v, 2) for v in os.getloadavg()]
     results['total_seconds'] = round(time.monotonic() - t_start, 1)
     results['targets'] = {k: f'{op} {v:g}' for k, (op, v) in TARGETS.items()}

@@ -25,12 +25,29 @@ the bag analysis decodes columns with:
 Decoders raise :class:`WireError` on anything they do not understand; called as functions they
 hand such bytes to the ``fallback`` they were given (the nodes pass rclpy's
 ``deserialize_message``), so a valid message is never refused because of this module.
+
+The compiled codecs (issue 21): :func:`compiled` gives, for a ``JointStateEncoder`` or
+``EffortCommandEncoder``, the C codec of its layout (``vsd_ros/_wire.c``, built by colcon):
+``encode(sec, nanosec, *arrays)`` writes the same bytes as the Python encoder, taking numpy
+float64 arrays as they are (MjData's, no list per step), and ``decode_into(data, *arrays)``
+reads a message of exactly that layout into preallocated arrays, the same numbers as the Python
+decoders' :meth:`~_Decoder.decode_into` (None for any other layout: decode that one the Python
+way). The Python classes stay the reference; tests/test_fast_wire.py holds the two equal
+byte for byte. Without the built extension :func:`compiled` is None and
+:data:`COMPILED_MISSING` says why.
 """
 from __future__ import annotations
 
 import struct
 
 from vsd_ros import cdr, msgdefs
+
+try:
+    from vsd_ros import _wire
+    COMPILED_MISSING = None
+except ImportError as exc:          # a source tree without `colcon build`: the Python codecs
+    _wire = None
+    COMPILED_MISSING = f'vsd_ros._wire not built ({exc}): using the Python CDR codecs (slower)'
 
 ENCAPSULATION = cdr.ENCAPSULATION
 JOINT_STATE = 'sensor_msgs/msg/JointState'
@@ -70,9 +87,11 @@ def _named_arrays(msgtype, names, frame_id, arrays):
 class JointStateEncoder:
     """sensor_msgs/JointState with fixed joint names and n-element arrays."""
 
+    arrays = ('position', 'velocity', 'effort')
+
     def __init__(self, names, frame_id=''):
-        self.layout = _named_arrays(JOINT_STATE, names, frame_id, ('position', 'velocity', 'effort'))
-        self._pack = self.layout.packer([*_STAMP, 'position', 'velocity', 'effort']).pack
+        self.layout = _named_arrays(JOINT_STATE, names, frame_id, self.arrays)
+        self._pack = self.layout.packer([*_STAMP, *self.arrays]).pack
         self.n = len(names)
 
     def encode(self, ns, position, velocity, effort):
@@ -84,14 +103,33 @@ class JointStateEncoder:
 class EffortCommandEncoder:
     """vsd_msgs/EffortCommand (header, name[], effort[]) with fixed joint names."""
 
+    arrays = ('effort',)
+
     def __init__(self, names, frame_id=''):
-        self.layout = _named_arrays(EFFORT_COMMAND, names, frame_id, ('effort',))
-        self._pack = self.layout.packer([*_STAMP, 'effort']).pack
+        self.layout = _named_arrays(EFFORT_COMMAND, names, frame_id, self.arrays)
+        self._pack = self.layout.packer([*_STAMP, *self.arrays]).pack
         self.n = len(names)
 
     def encode(self, sec, nanosec, effort):
         """Bytes of the command stamped (sec, nanosec); ``effort``: n floats, N m."""
         return self._pack(sec, nanosec, effort)
+
+
+def compiled(encoder):
+    """The C codec (``vsd_ros._wire.Codec``) of ``encoder``'s layout (a
+    :class:`JointStateEncoder` or :class:`EffortCommandEncoder`: header, fixed names, float64
+    arrays ``encoder.arrays``), None if the extension is not built (:data:`COMPILED_MISSING`)."""
+    if _wire is None:
+        return None
+    lay = encoder.layout
+    template = lay.packer([]).pack()            # the strings and lengths, zero numbers
+    arrays = []
+    for path in encoder.arrays:
+        offset, dtype, shape = lay.fields[path]
+        if dtype != '<f8' or len(shape) != 1:
+            raise ValueError(f'{lay.msgtype}.{path}: not a float64 array')
+        arrays.append((offset, shape[0]))
+    return _wire.Codec(template, [(off, len(raw)) for off, raw in lay.fixed], arrays)
 
 
 class TFMessageEncoder:
@@ -186,6 +224,17 @@ class _Decoder:
 
     def _header(self, lay, values):
         return Header(Stamp(values[0], values[1]), lay.strings['header.frame_id'])
+
+    def decode_into(self, data, *arrays):
+        """The stamp ``(sec, nanosec)`` of ``data``, its float arrays (this decoder's
+        ``arrays`` order) written into ``arrays`` (float64, of their lengths); WireError as
+        :meth:`decode`. The reference of the compiled codec's ``decode_into``."""
+        _, values, slices = self._values(data)
+        if len(arrays) != len(slices):
+            raise TypeError(f'decode_into takes data and {len(slices)} arrays')
+        for out, s in zip(arrays, slices):
+            out[:] = values[s]
+        return values[0], values[1]
 
 
 class JointStateDecoder(_Decoder):

@@ -36,7 +36,7 @@ from vsd_core.physics import Physics
 from vsd_ros import params, qos, robot, wire
 from vsd_ros.run import run_node
 from vsd_ros.throttle import LogThrottle
-from vsd_sim import stepping, tf_publisher   # tf_publisher: issue 14, /tf, /tf_static, robot_description
+from vsd_sim import fast, stepping, tf_publisher   # tf_publisher: issue 14, /tf, /tf_static, robot_description
 from vsd_sim.command_age import CommandAge
 from vsd_sim.commands import CommandError, check_command
 from vsd_sim.services import SimServices
@@ -114,14 +114,19 @@ class SimNode(Node):
         self._state_encoder = wire.JointStateEncoder(self.joint_names)   # joint_states go as CDR bytes
         self._decode_command = wire.EffortCommandDecoder(
             fallback=lambda data: deserialize_message(data, EffortCommand))
+        # issue 21: the per-step work in C where it applies; the Python path above is the
+        # reference and takes every other message (vsd_sim.fast)
+        self._fast = fast.FastStep.create(self.physics, self.joint_names, self._limits)
+        if self._fast is None:
+            self.get_logger().warning(fast.MISSING)
+        self._step = self.physics.step if self._fast is None else self._fast.step
         self._clock_msg = ClockMsg()
         self._next_clock_ns = 0
         self._clock_pub = self.create_publisher(ClockMsg, '/clock', 10)
         self._state_pub = self.create_publisher(JointState, 'joint_states', qos.PUBLISH)
         self._status_pub = self.create_publisher(SimStatus, '~/status', 10)
         self.stepping = stepping.MODES[self.p['mode']](self)
-        self.create_subscription(EffortCommand, 'effort_command',
-                                 lambda data: self._on_command(self._decode_command(data)),
+        self.create_subscription(EffortCommand, 'effort_command', self._on_raw_command,
                                  self.stepping.qos, raw=True)   # CDR bytes, see vsd_ros.wire
         self.sim_services = SimServices(self)   # ~/pause, ~/step, ~/reset
         # issue 14 hook: the arm's TF every tf_period of sim time, /tf_static, robot_description
@@ -161,7 +166,10 @@ class SimNode(Node):
         an earlier sim) gets the time of the state it is asked to answer."""
         d = self.physics.data
         ns = round(d.time * 1e9)   # integer ns: stamps compare exactly
-        data = self._state_encoder.encode(ns, d.qpos.tolist(), d.qvel.tolist(), d.actuator_force.tolist())
+        if self._fast is not None:
+            data = self._fast.state(ns)
+        else:
+            data = self._state_encoder.encode(ns, d.qpos.tolist(), d.qvel.tolist(), d.actuator_force.tolist())
         self.awaiting_ns = ns      # one int: read whole by the status timer's thread
         if clock or ns >= self._next_clock_ns:
             stamp = self._clock_msg.clock
@@ -203,22 +211,36 @@ class SimNode(Node):
             self._expired_in_row = 0
         if self.on_step is not None:
             self.on_step(now_ns, tau)
-        self.physics.step(tau)
+        self._step(tau)          # physics.step, or its compiled twin (vsd_sim.fast)
         self.stats['steps'] += 1
 
     # ---- commands ------------------------------------------------------------------------
+    def _on_raw_command(self, data):
+        """The effort_command bytes: the compiled path for the sim's own layout, else (and for
+        a command that is not finite) the reference path, which decodes and judges it."""
+        got = None if self._fast is None else self._fast.command(data)
+        if got is None:
+            self._on_command(self._decode_command(data))
+        else:
+            self._accept_command(*got)
+
     def _on_command(self, msg):
+        ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
         try:
             tau, clamped = check_command(msg.name, msg.effort, self._order, self._limits)
         except CommandError as e:
             self.stats['rejected_commands'] += 1
             self.warn('reject', f'effort_command rejected ({e}); keeping the last good command')
-            tau = None
-        else:
-            if clamped:
-                self.stats['clamped_commands'] += 1
-                self.warn('clamp', f'effort_command clamped to the effort limits {self._limits.tolist()} N m')
-        self.stepping.on_command(msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec, tau)
+            tau, clamped = None, False
+        self._accept_command(ns, tau, clamped)
+
+    def _accept_command(self, ns, tau, clamped):
+        """A judged command for the state stamped `ns`: `tau` (joint order, N m; None if
+        rejected) to the stepping mode."""
+        if clamped:
+            self.stats['clamped_commands'] += 1
+            self.warn('clamp', f'effort_command clamped to the effort limits {self._limits.tolist()} N m')
+        self.stepping.on_command(ns, tau)
 
     # ---- what the services do ------------------------------------------------------------
     def set_paused(self, paused):

@@ -1,0 +1,118 @@
+"""The sim's compiled per-step path (vsd_sim/_step.c, vsd_sim.fast; issue 21) against the
+readable one it stands in for: commands.check_command's verdict and clamping, Physics.step's
+trajectory bit for bit, the state's bytes, on every shipped arm and the paper's arm; and the
+sim node taking the reference path for everything the compiled one does not cover."""
+import importlib
+
+import numpy as np
+import pytest
+
+from vsd_core import description
+from vsd_core.arm import JointOrder
+from vsd_core.physics import Physics
+from vsd_ros import robot, wire
+from vsd_sim import fast
+from vsd_sim.commands import CommandError, check_command
+
+RNG = np.random.default_rng(2121)
+ARMS = ['paper', *description.shipped_arms()]
+
+
+def _arm(name):
+    return robot.load({} if name == 'paper' else {'arm': name})
+
+
+def test_the_extension_is_built_in_the_installed_tree():
+    importlib.import_module('vsd_sim._step')
+    assert fast.MISSING is None
+
+
+@pytest.mark.parametrize('arm', ARMS)
+def test_check_gives_the_reference_verdict_and_torque(arm):
+    a = _arm(arm)
+    limits = np.asarray(a.effort_limit, dtype=float)
+    order = JointOrder(list(a.joint_names))
+    from vsd_sim import _step
+    for k in range(300):
+        tau = RNG.normal(size=len(limits)) * limits * RNG.choice([0.3, 1.0, 3.0])
+        if k % 7 == 0:
+            tau[RNG.integers(len(tau))] = RNG.choice([np.nan, np.inf, -np.inf])
+        if k % 11 == 0:
+            tau[0] = limits[0]                       # on the limit: not clamped
+        got = tau.copy()
+        verdict = _step.check(got, limits)
+        try:
+            ref, clamped = check_command([], tau.tolist(), order, limits)
+        except CommandError:
+            assert verdict == -1 and np.array_equal(got, tau, equal_nan=True)   # unchanged
+            continue
+        assert verdict == int(clamped)
+        assert np.array_equal(got.view(np.uint64), ref.view(np.uint64))
+
+
+@pytest.mark.parametrize('arm', ARMS)
+def test_step_follows_physics_step_bit_for_bit_and_the_state_bytes_match(arm):
+    a = _arm(arm)
+    names, limits = list(a.joint_names), np.asarray(a.effort_limit, dtype=float)
+    ref, twin = Physics(model=a.model), Physics(model=a.model)
+    for p in (ref, twin):
+        p.reset_home()
+    f = fast.FastStep(twin, names, limits)
+    encoder = wire.JointStateEncoder(names)
+    for _ in range(200):
+        tau = RNG.normal(size=len(names)) * limits * 0.2
+        ref.step(tau)
+        f.step(tau)
+        for field in ('qpos', 'qvel', 'qacc', 'actuator_force', 'time'):
+            assert np.array_equal(np.asarray(getattr(ref.data, field)), np.asarray(getattr(twin.data, field)))
+    ns = round(ref.data.time * 1e9)
+    d = ref.data
+    assert f.state(ns) == encoder.encode(ns, d.qpos.tolist(), d.qvel.tolist(), d.actuator_force.tolist())
+
+
+def test_command_reads_the_sims_own_layout_and_leaves_the_rest_to_the_reference():
+    a = _arm('paper')
+    names, limits = list(a.joint_names), np.asarray(a.effort_limit, dtype=float)
+    f = fast.FastStep(Physics(model=a.model), names, limits)
+    own = wire.EffortCommandEncoder(names)
+    tau = limits * np.linspace(-2, 2, len(names))       # beyond the limits at both ends
+    ns, got, clamped = f.command(own.encode(3, 4_000_000, tau.tolist()))
+    ref, ref_clamped = check_command(names, tau.tolist(), JointOrder(names), limits)
+    assert ns == 3_004_000_000 and clamped == ref_clamped is True
+    assert np.array_equal(got, ref)
+    again = f.command(own.encode(3, 5_000_000, (tau * 0).tolist()))
+    assert np.array_equal(got, ref), 'the held torque must not change with the next message'
+    assert again[2] is False
+    bad = tau.copy()
+    bad[3] = np.nan
+    assert f.command(own.encode(1, 0, bad.tolist())) is None                       # not finite
+    assert f.command(wire.EffortCommandEncoder(names[::-1]).encode(1, 0, tau.tolist())) is None
+
+
+def test_the_sim_node_steps_the_same_with_the_compiled_path_and_without(context, monkeypatch):
+    """Lockstep, the same commands: the same joint_states bytes, with FastStep and with the
+    Python path (what a tree without the built extensions runs)."""
+    from vsd_sim.sim_node import SimNode
+
+    def run(use_fast):
+        if not use_fast:
+            monkeypatch.setattr(fast, 'MISSING', 'off for the test')
+        sim = SimNode(context=context)
+        try:
+            if not use_fast:
+                assert sim._fast is None
+            published = []
+            sim._state_pub.publish = published.append      # the bytes, not DDS
+            own = wire.EffortCommandEncoder(sim.joint_names)
+            for k in range(100):
+                sec, nanosec = divmod(sim.awaiting_ns, 1_000_000_000)
+                tau = np.sin(np.arange(7.0) + 0.1 * k) * 1.5 * sim._limits   # some clamped
+                sim._on_raw_command(own.encode(sec, nanosec, tau.tolist()))
+            return published, dict(sim.stats)
+        finally:
+            sim.destroy_node()
+            monkeypatch.undo()
+    fast_states, fast_stats = run(True)
+    ref_states, ref_stats = run(False)
+    assert len(fast_states) == 100 and fast_states == ref_states
+    assert fast_stats == ref_stats and fast_stats['clamped_commands'] > 0
