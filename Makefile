@@ -9,6 +9,7 @@ QUICK ?=
 STUDIES ?= fig2 fig2_start fig2_recommended
 STUDY_ARGS ?=
 MUTANTS_ARGS ?=
+BENCH_ARGS ?=
 
 setup:
 	@bash scripts/bootstrap.sh
@@ -22,9 +23,10 @@ demo: setup
 test: setup
 	@scripts/with-env.sh python -m pytest $(PYTEST_ARGS)
 
-## make bench: the benchmarks (bench/README.md); make bench QUICK=1: a short smoke (< 2 min)
+## make bench: the benchmarks (bench/README.md); make bench QUICK=1: a short smoke (< 2 min);
+## BENCH_ARGS="--baseline ../base --only realtime": an older worktree's figures beside, same run
 bench: setup
-	@scripts/with-env.sh python bench/bench.py $(if $(QUICK),--quick --out bench/quick.json)
+	@scripts/with-env.sh python bench/bench.py $(if $(QUICK),--quick --out bench/quick.json) $(BENCH_ARGS)
 
 ## make study: the gain studies config/study_<name>.yaml on a local Ray into docs/study/<name>
 ## (resumes: with the committed tables it only re-analyzes); STUDIES="fig2", STUDY_ARGS="--workers 2"

@@ -24,8 +24,11 @@ exit; in one process, :func:`install` then :func:`summary`. Wrapping costs ~0.3 
 from __future__ import annotations
 
 import atexit
+import importlib.abc
+import importlib.machinery
 import json
 import os
+import sys
 import threading
 import time
 from pathlib import Path
@@ -38,7 +41,9 @@ KEYS = ('step_cost_us', 'sim_beyond_mj_step_us', 'step_cost_parts_us', 'step_cos
 _clock = time.thread_time_ns
 _local = threading.local()
 _meters = {}        # (node, part) -> Meter
-_installed = [False, None]   # installed, what install() replaced
+_installed = [False]
+_pending = {}                # module name -> its patch, applied when it is imported
+_restore = []                # (owner, attribute, original) of every patch applied
 _wrapped = []                # (sim class, its own step_held, publish_state)
 
 
@@ -111,15 +116,10 @@ def _wrap_sim_step(cls, node):
     cls.step_held, cls.publish_state = step_held_timed, publish_state_timed
 
 
-def install():
-    """Wrap the 1 kHz callbacks of every node created from now on (idempotent; undone by
-    :func:`uninstall`)."""
-    if _installed[0]:
-        return
-    import mujoco
-    from rclpy.node import Node
+def _patch_node(module):
+    """rclpy.node.Node.create_subscription: the 1 kHz callbacks timed."""
+    Node = module.Node
     create = Node.create_subscription
-    _installed[:] = [True, (Node, create, mujoco, mujoco.mj_step)]
 
     def create_subscription(self, msg_type, topic, callback, *args, **kwargs):
         name = self.get_name()
@@ -129,15 +129,60 @@ def install():
                 _wrap_sim_step(type(self), name)
             callback = timed(meter(name, part), callback)
         return create(self, msg_type, topic, callback, *args, **kwargs)
-    Node.create_subscription = create_subscription
-    mujoco.mj_step = _counted(mujoco.mj_step)
-    try:                    # the compiled sim (issue 21) calls mj_step from C: its step instead
-        from vsd_sim import fast
-    except ImportError:     # a tree before it
-        fast = None
-    if fast is not None:
-        _installed[1] += (fast.FastStep, fast.FastStep.step)
-        fast.FastStep.step = _counted(fast.FastStep.step)
+    _set(Node, 'create_subscription', create_subscription)
+
+
+def _patch_mujoco(module):
+    _set(module, 'mj_step', _counted(module.mj_step))
+
+
+def _patch_fast(module):
+    """The compiled sim (issue 21) calls mj_step from C: its step (ctrl = tau, mj_step) instead."""
+    if hasattr(module, 'FastStep'):
+        _set(module.FastStep, 'step', _counted(module.FastStep.step))
+
+
+PATCHES = {'rclpy.node': _patch_node, 'mujoco': _patch_mujoco, 'vsd_sim.fast': _patch_fast}
+
+
+def _set(owner, name, value):
+    _restore.append((owner, name, getattr(owner, name)))
+    setattr(owner, name, value)
+
+
+class _AfterImport(importlib.abc.MetaPathFinder):
+    """Patches a module of PATCHES right after it is first imported: the probe runs at
+    interpreter start (sitecustomize), before the node imports rclpy and mujoco (importing
+    mujoco that early hangs in its GL library search)."""
+
+    def find_spec(self, name, path, target=None):
+        if name not in _pending:
+            return None
+        spec = importlib.machinery.PathFinder.find_spec(name, path)
+        if spec is None or spec.loader is None or not hasattr(spec.loader, 'exec_module'):
+            return None
+        patch, exec_module = _pending.pop(name), spec.loader.exec_module
+
+        def exec_and_patch(module):
+            exec_module(module)
+            patch(module)
+        spec.loader.exec_module = exec_and_patch
+        return spec
+
+
+def install():
+    """Meter the 1 kHz callbacks of every node created from now on (idempotent; undone by
+    :func:`uninstall`): modules already imported are patched now, the others when imported."""
+    if _installed[0]:
+        return
+    _installed[0] = True
+    for name, patch in PATCHES.items():
+        if name in sys.modules:
+            patch(sys.modules[name])
+        else:
+            _pending[name] = patch
+    if _pending and not any(isinstance(f, _AfterImport) for f in sys.meta_path):
+        sys.meta_path.insert(0, _AfterImport())
 
 
 def _counted(step):
@@ -154,12 +199,11 @@ def _counted(step):
 
 def uninstall():
     """Restore what :func:`install` wrapped (nodes created meanwhile keep their wrappers)."""
-    if _installed[0]:
-        Node, create, mujoco, step, *fast = _installed[1]
-        Node.create_subscription, mujoco.mj_step = create, step
-        if fast:
-            fast[0].step = fast[1]
-        _installed[:] = [False, None]
+    _installed[0] = False
+    _pending.clear()
+    while _restore:
+        owner, name, value = _restore.pop()
+        setattr(owner, name, value)
     while _wrapped:
         cls, own = _wrapped.pop()
         cls.step_held, cls.publish_state = own
@@ -171,7 +215,7 @@ def raw(reset=False):
     for (node, part), m in list(_meters.items()):
         if m.samples:
             out.setdefault(node, {})[part] = {'samples': list(m.samples), 'first_ns': m.first_ns,
-                                              'last_ns': m.last_ns, 'thread': m.thread}
+                                              'last_ns': m.last_ns, 'thread': [os.getpid(), m.thread]}
         if reset:
             _meters.pop((node, part))
     return out
@@ -204,23 +248,25 @@ def _pct(samples_ns):
 def summarize(per_node, skip=0.1):
     """``step_cost_us`` from raw meters (one process's or merged): per node p50 / p99 of its
     per-step callbacks (the first ``skip`` of the samples dropped: start-up), the parts, the
-    sim beyond mj_step, and each node's executor thread's CPU per callback outside them, us."""
-    out, parts, executor = {}, {}, {}
+    sim beyond mj_step, and per executor thread (named by its nodes) its CPU time between its
+    first and last measured callback outside them, per callback, us."""
+    parts, threads = {}, {}
     for node, node_parts in per_node.items():
-        callbacks = {}
         for part, d in node_parts.items():
             s = d['samples'][int(len(d['samples']) * skip):]
             if s:
                 parts[f'{node}.{part}'] = _pct(s)
             if part.startswith('callback'):
-                callbacks[part] = d
-        if callbacks:
-            # the executor thread: CPU between its first and last callback, minus theirs
-            span = max(d['last_ns'] for d in callbacks.values()) - min(d['first_ns'] for d in callbacks.values())
-            inside = sum(sum(d['samples']) for d in callbacks.values())
-            n = sum(len(d['samples']) for d in callbacks.values())
-            if n > 1:
-                executor[node] = round((span - inside) / n / 1e3, 1)
+                threads.setdefault(tuple(d['thread']), []).append((node, d))
+    executor = {}
+    for calls in threads.values():
+        span = max(d['last_ns'] for _, d in calls) - min(d['first_ns'] for _, d in calls)
+        n = sum(len(d['samples']) for _, d in calls)
+        if n > 1:
+            inside = sum(sum(d['samples']) for _, d in calls)
+            name = '+'.join(sorted({node for node, _ in calls}))
+            executor[name] = round((span - inside) / n / 1e3, 1)
+    out = {}
     for node in NODES:
         keys = [k for k in parts if k.startswith(f'{node}.callback')]
         if node == 'sim' and 'sim.step' in parts:       # real time: step thread + command callback

@@ -65,6 +65,10 @@ def test_step_follows_physics_step_bit_for_bit_and_the_state_bytes_match(arm):
         f.step(tau)
         for field in ('qpos', 'qvel', 'qacc', 'actuator_force', 'time'):
             assert np.array_equal(np.asarray(getattr(ref.data, field)), np.asarray(getattr(twin.data, field)))
+        assert f.time_ns() == round(ref.data.time * 1e9)
+    for t in (0.0005, 0.0015, 0.0025, 1.0000000005, 2.5e-9, 3.5e-9, 1234.5678901235):   # ties, even and odd
+        twin.data.time = t
+        assert f.time_ns() == round(t * 1e9)
     ns = round(ref.data.time * 1e9)
     d = ref.data
     assert f.state(ns) == encoder.encode(ns, d.qpos.tolist(), d.qvel.tolist(), d.actuator_force.tolist())
@@ -104,10 +108,16 @@ def test_the_sim_node_steps_the_same_with_the_compiled_path_and_without(context,
             published = []
             sim._state_pub.publish = published.append      # the bytes, not DDS
             own = wire.EffortCommandEncoder(sim.joint_names)
+            reversed_ = wire.EffortCommandEncoder(sim.joint_names[::-1])
             for k in range(100):
                 sec, nanosec = divmod(sim.awaiting_ns, 1_000_000_000)
                 tau = np.sin(np.arange(7.0) + 0.1 * k) * 1.5 * sim._limits   # some clamped
-                sim._on_raw_command(own.encode(sec, nanosec, tau.tolist()))
+                if k == 50:     # not finite: rejected (the reference path says why), no step
+                    sim._on_raw_command(own.encode(sec, nanosec, [float('nan')] * 7))
+                if k % 10 == 3:     # the names in another order: the reference path reorders
+                    sim._on_raw_command(reversed_.encode(sec, nanosec, tau[::-1].tolist()))
+                else:
+                    sim._on_raw_command(own.encode(sec, nanosec, tau.tolist()))
             return published, dict(sim.stats)
         finally:
             sim.destroy_node()
@@ -116,3 +126,4 @@ def test_the_sim_node_steps_the_same_with_the_compiled_path_and_without(context,
     ref_states, ref_stats = run(False)
     assert len(fast_states) == 100 and fast_states == ref_states
     assert fast_stats == ref_stats and fast_stats['clamped_commands'] > 0
+    assert fast_stats['rejected_commands'] == 1 and fast_stats['steps'] == 100

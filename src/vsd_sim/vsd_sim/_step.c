@@ -7,6 +7,7 @@
  *                                 value is not finite (tau unchanged), else each clamped to
  *                                 [-limit, limit]; 1 if any was, 0 if none
  *   step(model, data, tau)        vsd_core.physics.Physics.step: ctrl = tau, mj_step
+ *   time_ns(data) -> int          round(data.time * 1e9), the sim's integer stamps
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -103,11 +104,25 @@ step(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
     Py_RETURN_NONE;
 }
 
+static PyObject *
+time_ns(PyObject *self, PyObject *arg)
+{
+    const mjData *d = PyLong_AsVoidPtr(arg);
+    if (!d) {
+        if (!PyErr_Occurred())
+            PyErr_SetString(PyExc_ValueError, "time_ns: null data");
+        return NULL;
+    }
+    /* Python's round(): to nearest, ties to even, as nearbyint in the default rounding mode */
+    return PyLong_FromLongLong((long long)nearbyint(d->time * 1e9));
+}
+
 static PyMethodDef methods[] = {
     {"check", (PyCFunction)(void (*)(void))check, METH_FASTCALL,
      "check(tau, limits) -> -1 non-finite (tau unchanged), 1 clamped in place, 0 within limits"},
     {"step", (PyCFunction)(void (*)(void))step, METH_FASTCALL,
      "step(model._address, data._address, tau): ctrl = tau, mj_step"},
+    {"time_ns", time_ns, METH_O, "time_ns(data._address) -> round(data.time * 1e9)"},
     {NULL}
 };
 

@@ -58,6 +58,10 @@ class FastStep:
         """``Physics.step(tau)``: ctrl = tau, mj_step."""
         _step.step(*self._addresses, tau)
 
+    def time_ns(self):
+        """``round(data.time * 1e9)``: sim time, integer ns."""
+        return _step.time_ns(self._addresses[1])
+
     def state(self, ns):
         """The ``joint_states`` bytes of the current state stamped ``ns`` (integer ns)."""
         sec, nanosec = divmod(ns, 1_000_000_000)

@@ -165,10 +165,11 @@ class SimNode(Node):
         again, or after a reset): a node that missed the last one (a late joiner, one that saw
         an earlier sim) gets the time of the state it is asked to answer."""
         d = self.physics.data
-        ns = round(d.time * 1e9)   # integer ns: stamps compare exactly
         if self._fast is not None:
+            ns = self._fast.time_ns()
             data = self._fast.state(ns)
         else:
+            ns = round(d.time * 1e9)   # integer ns: stamps compare exactly
             data = self._state_encoder.encode(ns, d.qpos.tolist(), d.qvel.tolist(), d.actuator_force.tolist())
         self.awaiting_ns = ns      # one int: read whole by the status timer's thread
         if clock or ns >= self._next_clock_ns:
