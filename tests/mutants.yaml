@@ -616,3 +616,46 @@
   find: "overrides.setdefault('controller', []).append(Parameter('state_decimation', value=1))"
   replace: "pass"
   tests: [tests/test_demo.py::test_a_demo_run_records_every_controller_state_whatever_the_decimation]
+
+# ---- issue 21b: the compiled codecs and the sim's compiled step, against their references -------
+- id: fast-command-nonfinite
+  what: the sim's compiled path applies a command that is not finite instead of leaving it to the reference check
+  file: src/vsd_sim/vsd_sim/fast.py
+  find: "        if verdict < 0:\n            return None"
+  replace: "        if verdict < -1:\n            return None"
+  tests: [tests/test_fast_sim.py]
+
+- id: fast-command-held-buffer
+  what: the compiled path hands out its decode buffer, so the held command changes with the next message
+  file: src/vsd_sim/vsd_sim/fast.py
+  find: "self._tau.copy(), verdict == 1"
+  replace: "self._tau, verdict == 1"
+  tests: [tests/test_fast_sim.py]
+
+- id: fast-command-stamp
+  what: the compiled path's stamp drops the nanoseconds (a command answers the wrong state)
+  file: src/vsd_sim/vsd_sim/fast.py
+  find: "return stamp[0] * 1_000_000_000 + stamp[1], "
+  replace: "return stamp[0] * 1_000_000_000, "
+  tests: [tests/test_fast_sim.py]
+
+- id: sim-fast-no-reference-path
+  what: a command the compiled path does not take (other names order, not finite) is dropped instead of judged the reference way
+  file: src/vsd_sim/vsd_sim/sim_node.py
+  find: "        if got is None:\n            self._on_command(self._decode_command(data))"
+  replace: "        if got is None:\n            return"
+  tests: [tests/test_fast_sim.py]
+
+- id: wire-compiled-no-layout-check
+  what: the compiled decoder accepts any message of the right size (another joint's name, another order)
+  file: src/vsd_ros/vsd_ros/wire.py
+  find: "return _wire.Codec(template, [(off, len(raw)) for off, raw in lay.fixed], arrays)"
+  replace: "return _wire.Codec(template, [(0, 2)], arrays)"
+  tests: [tests/test_fast_wire.py]
+
+- id: wire-decode-into-stamp
+  what: the reference decode_into returns the stamp's fields swapped
+  file: src/vsd_ros/vsd_ros/wire.py
+  find: "        return values[0], values[1]\n"
+  replace: "        return values[1], values[0]\n"
+  tests: [tests/test_fast_wire.py]

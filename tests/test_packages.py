@@ -31,6 +31,9 @@ MAY_USE = {
 # vsd_core is numpy and MuJoCo (and YAML for its description files; ament_index only to find
 # the installed config directory).
 CORE_THIRD_PARTY = {'numpy', 'mujoco', 'yaml', 'ament_index_python'}
+# Imported by the packages' setup.py at build time only (vsd_core/cext.py, the C extensions'
+# build helper: setuptools inside its function), never by a node.
+BUILD_TIME = {'cext.py': {'setuptools'}}
 # Modules that must load without rclpy: the math, the law and its runner, the sim's rules, the
 # bag reader and analysis, the study, and the plain-Python parts of vsd_ros.
 ROS_FREE = ['vsd_controller.law', 'vsd_controller.runner', 'vsd_sim.command_age', 'vsd_sim.commands',
@@ -88,6 +91,7 @@ def test_vsd_core_is_numpy_and_mujoco_only():
     stdlib = set(sys.stdlib_module_names) | {'__future__'}
     for path in modules('vsd_core'):
         third = {n for n in imported(path) if n not in stdlib and n != 'vsd_core'}
+        third -= BUILD_TIME.get(os.path.basename(path), set())
         assert third <= CORE_THIRD_PARTY, f'{os.path.relpath(path, REPO)} imports {sorted(third - CORE_THIRD_PARTY)}'
 
 
