@@ -33,7 +33,8 @@ STAGES = [
      or (f == 'command' and p.endswith('fast.py'))),
     ('encode', lambda f, p: 'encode' in f or (f == 'state' and p.endswith('fast.py')) or f == 'pack'),
     ('checks', lambda f, p: f in ('_too_old', 'on_command', 'for_step', 'offer') or p.endswith(('commands.py', 'command_age.py', 'latency.py'))),
-    ('law', lambda f, p: 'vsd_core/' in p or '/law' in p or 'fast_law' in p),
+    ('pacer', lambda f, p: p.endswith('timing.py')),
+    ('law, FK (vsd_core)', lambda f, p: 'vsd_core/' in p or '/law' in p or 'fast_law' in p),
 ]
 
 

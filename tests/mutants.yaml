@@ -644,7 +644,7 @@
   file: src/vsd_sim/vsd_sim/sim_node.py
   find: "        if got is None:\n            self._on_command(self._decode_command(data))"
   replace: "        if got is None:\n            return"
-  tests: [tests/test_fast_sim.py]
+  tests: [tests/test_faults_commands.py::test_without_the_compiled_sim_step_the_sim_warns_once_and_steps_the_same]
 
 - id: wire-compiled-no-layout-check
   what: the compiled decoder accepts any message of the right size (another joint's name, another order)

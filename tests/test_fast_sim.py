@@ -1,7 +1,7 @@
 """The sim's compiled per-step path (vsd_sim/_step.c, vsd_sim.fast; issue 21) against the
 readable one it stands in for: commands.check_command's verdict and clamping, Physics.step's
-trajectory bit for bit, the state's bytes, on every shipped arm and the paper's arm; and the
-sim node taking the reference path for everything the compiled one does not cover."""
+trajectory bit for bit, the state's bytes, on every shipped arm and the paper's arm. The sim
+node with and without it: tests/test_faults_commands.py (the not-built case)."""
 import importlib
 
 import numpy as np
@@ -91,39 +91,3 @@ def test_command_reads_the_sims_own_layout_and_leaves_the_rest_to_the_reference(
     bad[3] = np.nan
     assert f.command(own.encode(1, 0, bad.tolist())) is None                       # not finite
     assert f.command(wire.EffortCommandEncoder(names[::-1]).encode(1, 0, tau.tolist())) is None
-
-
-def test_the_sim_node_steps_the_same_with_the_compiled_path_and_without(context, monkeypatch):
-    """Lockstep, the same commands: the same joint_states bytes, with FastStep and with the
-    Python path (what a tree without the built extensions runs)."""
-    from vsd_sim.sim_node import SimNode
-
-    def run(use_fast):
-        if not use_fast:
-            monkeypatch.setattr(fast, 'MISSING', 'off for the test')
-        sim = SimNode(context=context)
-        try:
-            if not use_fast:
-                assert sim._fast is None
-            published = []
-            sim._state_pub.publish = published.append      # the bytes, not DDS
-            own = wire.EffortCommandEncoder(sim.joint_names)
-            reversed_ = wire.EffortCommandEncoder(sim.joint_names[::-1])
-            for k in range(100):
-                sec, nanosec = divmod(sim.awaiting_ns, 1_000_000_000)
-                tau = np.sin(np.arange(7.0) + 0.1 * k) * 1.5 * sim._limits   # some clamped
-                if k == 50:     # not finite: rejected (the reference path says why), no step
-                    sim._on_raw_command(own.encode(sec, nanosec, [float('nan')] * 7))
-                if k % 10 == 3:     # the names in another order: the reference path reorders
-                    sim._on_raw_command(reversed_.encode(sec, nanosec, tau[::-1].tolist()))
-                else:
-                    sim._on_raw_command(own.encode(sec, nanosec, tau.tolist()))
-            return published, dict(sim.stats)
-        finally:
-            sim.destroy_node()
-            monkeypatch.undo()
-    fast_states, fast_stats = run(True)
-    ref_states, ref_stats = run(False)
-    assert len(fast_states) == 100 and fast_states == ref_states
-    assert fast_stats == ref_stats and fast_stats['clamped_commands'] > 0
-    assert fast_stats['rejected_commands'] == 1 and fast_stats['steps'] == 100

@@ -322,3 +322,44 @@ def test_killed_controller_meets_the_timeout_policy_and_a_new_one_resumes_lockst
     assert spin(executor, lambda: len(states) > n_back + 300, 30.0), sim.output
     assert_finite(states)
     assert sim.popen.poll() is None and 'Traceback' not in sim.output
+
+
+def test_without_the_compiled_sim_step_the_sim_warns_once_and_steps_the_same(context, monkeypatch, capfd):
+    """Lockstep, the same commands (clamped ones, one not finite, some with the names in another
+    order): the same joint_states bytes and counts with the compiled path (vsd_sim.fast) and
+    without it, as in a tree whose C extensions did not build; that one says so once."""
+    from vsd_ros import wire
+    from vsd_sim import fast
+    from vsd_sim.sim_node import SimNode
+
+    def run(use_fast):
+        if not use_fast:
+            monkeypatch.setattr(fast, 'MISSING', 'off for the test')   # what the node warns
+        sim = SimNode(context=context)
+        try:
+            if not use_fast:
+                assert sim._fast is None
+                err = capfd.readouterr().err
+                assert err.count('off for the test') == 1, err
+            published = []
+            sim._state_pub.publish = published.append      # the bytes, not DDS
+            own = wire.EffortCommandEncoder(sim.joint_names)
+            reversed_ = wire.EffortCommandEncoder(sim.joint_names[::-1])
+            for k in range(100):
+                sec, nanosec = divmod(sim.awaiting_ns, 1_000_000_000)
+                tau = np.sin(np.arange(7.0) + 0.1 * k) * 1.5 * sim._limits   # some clamped
+                if k == 50:     # not finite: rejected (the reference path says why), no step
+                    sim._on_raw_command(own.encode(sec, nanosec, [float('nan')] * 7))
+                if k % 10 == 3:     # the names in another order: the reference path reorders
+                    sim._on_raw_command(reversed_.encode(sec, nanosec, tau[::-1].tolist()))
+                else:
+                    sim._on_raw_command(own.encode(sec, nanosec, tau.tolist()))
+            return published, dict(sim.stats)
+        finally:
+            sim.destroy_node()
+            monkeypatch.undo()
+    fast_states, fast_stats = run(True)
+    ref_states, ref_stats = run(False)
+    assert len(fast_states) == 100 and fast_states == ref_states
+    assert fast_stats == ref_stats and fast_stats['clamped_commands'] > 0
+    assert fast_stats['rejected_commands'] == 1 and fast_stats['steps'] == 100
