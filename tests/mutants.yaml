@@ -625,11 +625,11 @@
   replace: "        if verdict < -1:\n            return None"
   tests: [tests/test_fast_sim.py]
 
-- id: fast-command-held-buffer
-  what: the compiled path hands out its decode buffer, so the held command changes with the next message
+- id: fast-command-age-late
+  what: the compiled command age counts a command as late only from two periods (the reference: one)
   file: src/vsd_sim/vsd_sim/fast.py
-  find: "self._tau.copy(), verdict == 1"
-  replace: "self._tau, verdict == 1"
+  find: "super().__init__(int(dt_ns), int(max_age_ns), np.zeros(n), np.zeros(n))"
+  replace: "super().__init__(2 * int(dt_ns), int(max_age_ns), np.zeros(n), np.zeros(n))"
   tests: [tests/test_fast_sim.py]
 
 - id: fast-command-stamp

@@ -74,6 +74,63 @@ def test_step_follows_physics_step_bit_for_bit_and_the_state_bytes_match(arm):
     assert f.state(ns) == encoder.encode(ns, d.qpos.tolist(), d.qvel.tolist(), d.actuator_force.tolist())
 
 
+def _same_answer(got, want):
+    if isinstance(want, tuple):     # for_step: (tau or None, age or None)
+        (gt, ga), (wt, wa) = got, want
+        return ga == wa and (gt is None) == (wt is None) and (wt is None or np.array_equal(gt, wt))
+    return got == want
+
+
+@pytest.mark.parametrize('seed', range(6))
+def test_command_age_gives_the_references_answers_and_counts(seed):
+    """Random sequences of what the sim does (offers of fresh, old, future and repeated stamps,
+    steps, clears with a floor, max_age changes) to the reference and the compiled CommandAge:
+    every answer, the held stamp, the ages and every counter the same."""
+    from vsd_sim.command_age import CommandAge
+    rng = np.random.default_rng(seed)
+    ms = 1_000_000
+    ref, got = CommandAge(ms, 5 * ms), fast.CommandAge(ms, 5 * ms, 7)
+    now = 0
+    counters = ('expired_commands', 'out_of_order', 'skipped_states', 'late_commands', 'expired_steps')
+    for _ in range(3000):
+        op = rng.choice(['offer', 'offer', 'step', 'step', 'step', 'clear', 'max_age', 'age'],
+                        p=[0.3, 0.1, 0.2, 0.15, 0.15, 0.03, 0.02, 0.05])
+        if op == 'offer':
+            stamp = now - int(rng.integers(-1, 9)) * ms       # future, fresh, old, too old
+            tau = rng.normal(size=7)
+            assert got.offer(stamp, tau, now) == ref.offer(stamp, tau.copy(), now)
+        elif op == 'step':
+            assert _same_answer(got.for_step(now), ref.for_step(now))
+            now += ms * int(rng.integers(0, 3))
+        elif op == 'clear':
+            floor = now if rng.random() < 0.5 else -1
+            got.clear(floor_ns=floor) if rng.random() < 0.5 else got.clear(floor)
+            ref.clear(floor_ns=floor)
+        elif op == 'max_age':
+            got.max_age_ns = ref.max_age_ns = int(rng.integers(0, 8)) * ms
+        else:
+            assert got.age_ns(now) == ref.age_ns(now)
+        assert got.held_stamp_ns == ref.held_stamp_ns
+        assert [getattr(got, c) for c in counters] == [getattr(ref, c) for c in counters]
+        if rng.random() < 0.01:
+            assert got.ages.take() == ref.ages.take()
+    assert got.ages.take() == ref.ages.take()
+    assert got.ages.take() == ref.ages.take()       # both empty now
+    assert sum(getattr(ref, c) for c in counters) > 100, 'the sequence exercised the rules'
+
+
+def test_command_age_holds_a_copy_and_hands_out_the_applied_one():
+    c = fast.CommandAge(1_000_000, 5_000_000, 3)
+    tau = np.array([1.0, 2.0, 3.0])
+    c.offer(0, tau, 0)
+    tau[:] = 9.0                                # the caller's buffer reused (FastStep's)
+    applied, age = c.for_step(0)
+    assert age == 0 and applied.tolist() == [1.0, 2.0, 3.0]
+    with pytest.raises(ValueError, match='float64'):
+        c.offer(1_000_000, np.zeros(2), 1_000_000)
+    assert c.held_stamp_ns == 0
+
+
 def test_command_reads_the_sims_own_layout_and_leaves_the_rest_to_the_reference():
     a = _arm('paper')
     names, limits = list(a.joint_names), np.asarray(a.effort_limit, dtype=float)
@@ -85,8 +142,7 @@ def test_command_reads_the_sims_own_layout_and_leaves_the_rest_to_the_reference(
     assert ns == 3_004_000_000 and clamped == ref_clamped is True
     assert np.array_equal(got, ref)
     again = f.command(own.encode(3, 5_000_000, (tau * 0).tolist()))
-    assert np.array_equal(got, ref), 'the held torque must not change with the next message'
-    assert again[2] is False
+    assert again[0] == 3_005_000_000 and again[2] is False and not again[1].any()
     bad = tau.copy()
     bad[3] = np.nan
     assert f.command(own.encode(1, 0, bad.tolist())) is None                       # not finite

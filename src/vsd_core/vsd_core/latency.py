@@ -36,8 +36,13 @@ class Window:
         samples = self._samples
         self._samples = []
         self.add = self._samples.append
-        if not samples:
-            return EMPTY
-        a = np.asarray(samples, dtype=float)
-        p50, p99 = np.percentile(a, [50, 99])
-        return Summary(float(p50), float(p99), float(a.max()), len(a))
+        return summarize(samples)
+
+
+def summarize(samples):
+    """The :class:`Summary` of a sequence of samples (:data:`EMPTY` if none)."""
+    if not len(samples):
+        return EMPTY
+    a = np.asarray(samples, dtype=float)
+    p50, p99 = np.percentile(a, [50, 99])
+    return Summary(float(p50), float(p99), float(a.max()), len(a))

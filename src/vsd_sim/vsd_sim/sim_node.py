@@ -80,7 +80,8 @@ class SimNode(Node):
     Public hooks for benchmarks and tests (None = off; called in the stepping path):
     `on_state_published(ns)` after each `joint_states`, `on_command_answered(ns)` when lockstep
     accepts the command answering the state stamped `ns`, `on_step(ns, tau)` before each step
-    that starts at `ns` with torque `tau`.
+    that starts at `ns` with torque `tau` (a buffer reused
+    by the next step: copy what you keep).
     """
 
     node_name = 'sim'
@@ -102,8 +103,16 @@ class SimNode(Node):
 
         self._zero = np.zeros(len(self.joint_names))
         self._dt_ns = round(self.physics.timestep * 1e9)
+        # issue 21: the per-step work in C where it applies (vsd_sim.fast); the Python path is
+        # the reference and takes every message the compiled one does not
+        self._fast = fast.FastStep.create(self.physics, self.joint_names, self._limits)
+        if self._fast is None:
+            self.get_logger().warning(fast.MISSING)
+        self._step = self.physics.step if self._fast is None else self._fast.step
         # The held command, its age at every step, the max_command_age rule and its counters.
-        self.command_age = CommandAge(self._dt_ns, round(self.p['max_command_age'] * 1e9))
+        max_age_ns = round(self.p['max_command_age'] * 1e9)
+        self.command_age = (CommandAge(self._dt_ns, max_age_ns) if self._fast is None else
+                            fast.CommandAge(self._dt_ns, max_age_ns, len(self.joint_names)))
         self._expired_in_row = 0        # steps in a row with an expired command
         self.paused = self.p['start_paused']
         self.lock = threading.Lock()                  # physics is shared with the realtime thread
@@ -114,12 +123,6 @@ class SimNode(Node):
         self._state_encoder = wire.JointStateEncoder(self.joint_names)   # joint_states go as CDR bytes
         self._decode_command = wire.EffortCommandDecoder(
             fallback=lambda data: deserialize_message(data, EffortCommand))
-        # issue 21: the per-step work in C where it applies; the Python path above is the
-        # reference and takes every other message (vsd_sim.fast)
-        self._fast = fast.FastStep.create(self.physics, self.joint_names, self._limits)
-        if self._fast is None:
-            self.get_logger().warning(fast.MISSING)
-        self._step = self.physics.step if self._fast is None else self._fast.step
         self._clock_msg = ClockMsg()
         self._next_clock_ns = 0
         self._clock_pub = self.create_publisher(ClockMsg, '/clock', 10)
