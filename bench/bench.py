@@ -12,15 +12,22 @@ Prints a table and writes bench/latest.json. Sections, in this order:
              sim + controller + goal + recorder as processes: period jitter, missed cycles,
              real-time factor and command age from the sim's ~/status, the controller's compute
              time, messages missing from the bag; the same again with a busy loop on every core
-             (overload); paced lockstep at real_time_factor 1 in one process (the factor reached)
+             (overload); paced lockstep at real_time_factor 1 in one process (the factor reached);
+             an idle paced all_in_one's CPU share. Each process's CPU time per 1 kHz callback
+             (bench/stepcost.py): step_cost_us {sim, controller, goal, recorder}
+  slow       issue 21's machine 3x slower, emulated (two busy loops per core): lockstep as
+             three processes, real time with the recorder
   bag        recorder and raw MCAP writer throughput, analysis read speed (bench/bench_bag.py)
   study      gain-study trials/s serially and on a local Ray with 2 workers, Ray's start-up time,
              the cost model of a 10^5-trial study (bench/bench_study.py)
   demo       `make demo` wall time, one run at a time and --jobs = the cores (--quick: 2 short runs)
 --quick shortens every figure (a CI smoke, < 2 min). Numbers from one run on a loaded machine
-are noisy: compare figures within one latest.json, not across machines or runs.
+are noisy: compare figures within one latest.json, not across machines or runs. --baseline TREE
+runs each section in TREE (an older commit's worktree, set up) right after this tree's: its
+figures beside, in the same run.
 
 Run: scripts/with-env.sh python bench/bench.py [--quick] [--only SECTION ...] [--out FILE]
+                                               [--baseline TREE]
 """
 import argparse
 import contextlib
@@ -44,8 +51,8 @@ os.environ.setdefault('RCUTILS_COLORIZED_OUTPUT', '0')
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
-# The tree under test: this one, or with --measure-tree the baseline's (its install and config,
-# measured by this tree's bench code and meters: --baseline)
+# The tree under test: this one, or (VSD_BENCH_TREE, set by --baseline for its runs) another
+# worktree: its install and config, measured by this tree's bench code and meters
 ROOT = Path(os.environ.get('VSD_BENCH_TREE', REPO))
 VSD = str(ROOT / 'config' / 'vsd.yaml')
 FIG2 = str(ROOT / 'config' / 'fig2.yaml')

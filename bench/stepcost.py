@@ -10,16 +10,22 @@ included) and the nodes carry no bench code: :func:`install` wraps, in ``rclpy.n
   ``mj_step``, the state's encoding and publication);
 - the sim's real-time step (``SimNode.step_held`` to the end of ``publish_state`` when called
   outside a callback: the stepping thread), part ``step``;
-- ``mujoco.mj_step`` itself (part ``mj_step``), so the sim's cost beyond it can be told.
+- ``mujoco.mj_step`` itself, or the compiled sim's step that calls it from C
+  (``vsd_sim.fast.FastStep.step``: ctrl = tau, mj_step), part ``mj_step``, so the sim's cost
+  beyond it can be told.
 
-A callback inside a measured callback is not counted twice (per-thread depth). The node's
-executor thread also gives ``executor_us``: its CPU time between the first and the last measured
-callback, minus the callbacks', per callback (rclpy's take, dispatch, the other timers).
+A callback inside a measured callback is not counted twice (per-thread depth). Each executor
+thread also gives ``step_cost_executor_us``: its CPU time between its first and last measured
+callback outside them, per callback (rclpy's take and dispatch, Fast DDS on that thread, the
+other timers).
 
-Two ways in: processes started with ``VSD_STEP_COST_DIR`` set and ``bench/probe`` on
-``PYTHONPATH`` (its ``sitecustomize`` calls :func:`install`) write ``<node>-<pid>.json`` there at
-exit; in one process, :func:`install` then :func:`summary`. Wrapping costs ~0.3 us per sample
-(two clock reads), inside the figure: on both sides of a comparison alike.
+Two ways in: processes started with :func:`environment` (``VSD_STEP_COST_DIR`` set,
+``bench/probe`` on ``PYTHONPATH``: its ``sitecustomize`` calls :func:`install_from_env`) write
+``<nodes>-<pid>.json`` there at exit (:func:`collect` reads them); in one process,
+:func:`install` then :func:`summary`. The modules are patched when first imported (or at once
+if they are). Each sample costs two clock reads and a Python frame (~0.5-1 us on this VM),
+inside the figure: on both sides of a comparison alike. Thread CPU time is robust to other
+processes taking the core, not to a hypervisor's steal time: on a loaded VM compare within a run.
 """
 from __future__ import annotations
 

@@ -626,7 +626,7 @@
   tests: [tests/test_fast_sim.py]
 
 - id: fast-command-age-late
-  what: the compiled command age counts a command as late only from two periods (the reference: one)
+  what: "the compiled command age counts a command as late only from two periods (the reference: one)"
   file: src/vsd_sim/vsd_sim/fast.py
   find: "super().__init__(int(dt_ns), int(max_age_ns), np.zeros(n), np.zeros(n))"
   replace: "super().__init__(2 * int(dt_ns), int(max_age_ns), np.zeros(n), np.zeros(n))"
