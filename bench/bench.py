@@ -547,20 +547,6 @@ def paced_all_in_one_cores(seconds):
 
 
 # ---- a machine 3x slower, emulated ------------------------------------------------------------
-@contextlib.contextmanager
-def busy_per_core(n, seconds):
-    """`n` busy-loop processes per core at normal priority (the nodes' own; the sim's
-    SCHED_FIFO is turned off in these runs), each ending itself after `seconds`."""
-    code = f'import time\nt = time.monotonic() + {seconds}\nwhile time.monotonic() < t: pass\n'
-    procs = [subprocess.Popen([sys.executable, '-c', code]) for _ in range(n * (os.cpu_count() or 2))]
-    try:
-        yield procs
-    finally:
-        for p in procs:
-            p.kill()
-            p.wait()
-
-
 def _loop_s(loops=3_000_000):
     t0 = time.perf_counter()
     x = 0
@@ -573,7 +559,7 @@ def slowdown(n):
     """Wall time of a plain Python loop beside `n` busy loops per core / alone: how much slower
     the emulated machine is."""
     alone = _loop_s()
-    with busy_per_core(n, 120.0):
+    with busy_loops(120.0, per_core=n):
         time.sleep(0.5)
         busy = _loop_s()
     return round(busy / alone, 2)
@@ -584,9 +570,9 @@ def bench_slow(cfg):
     a third of a core: a machine ~3x slower): lockstep as three processes, then real time with
     the recorder (the sim's SCHED_FIFO off: equal priority)."""
     out = {'slow_busy_loops_per_core': 2, 'slow_factor': slowdown(2)}
-    steps, rtf, _ = lockstep_multiproc(cfg['multiproc_s'], True, busy=busy_per_core(2, cfg['multiproc_s'] + 90.0))
+    steps, rtf, _ = lockstep_multiproc(cfg['multiproc_s'], True, busy=busy_loops(cfg['multiproc_s'] + 90.0, per_core=2))
     out.update(slow_lockstep_3proc_steps_per_s=steps, slow_lockstep_3proc_rtf=rtf)
-    rt = realtime_run(cfg, cfg['overload_s'], busy=busy_per_core(2, cfg['overload_s'] + 90.0),
+    rt = realtime_run(cfg, cfg['overload_s'], busy=busy_loops(cfg['overload_s'] + 90.0, per_core=2),
                       sim_params=['realtime_priority:=0'])
     out.update({f'slow_realtime_{k}': v for k, v in rt.items()})
     return out

@@ -78,10 +78,11 @@ def spin_until(executor, condition, timeout, step=0.01):
 
 
 @contextlib.contextmanager
-def busy_loops(seconds):
-    """One busy-loop process per core for at most `seconds` (each ends itself; killed on exit)."""
+def busy_loops(seconds, per_core=1):
+    """`per_core` busy-loop processes per core for at most `seconds` (each ends itself; killed
+    on exit)."""
     code = f'import time\nt = time.monotonic() + {seconds}\nwhile time.monotonic() < t: pass\n'
-    procs = [subprocess.Popen([sys.executable, '-c', code]) for _ in range(os.cpu_count() or 2)]
+    procs = [subprocess.Popen([sys.executable, '-c', code]) for _ in range(per_core * (os.cpu_count() or 2))]
     try:
         yield procs
     finally:
