@@ -815,3 +815,46 @@
   find: "with _quiet('ray._private.authentication.authentication_token_setup'):"
   replace: "with contextlib.nullcontext():"
   tests: [src/vsd_study/test/test_study_run.py::test_ctrl_c_keeps_finished_trials_and_the_rerun_completes]
+
+# ---- issue 21b: the compiled codecs and the sim's compiled step, against their references -------
+- id: fast-command-nonfinite
+  what: the sim's compiled path applies a command that is not finite instead of leaving it to the reference check
+  file: src/vsd_sim/vsd_sim/fast.py
+  find: "        if verdict < 0:\n            return None"
+  replace: "        if verdict < -1:\n            return None"
+  tests: [tests/test_fast_sim.py]
+
+- id: fast-command-age-late
+  what: "the compiled command age counts a command as late only from two periods (the reference: one)"
+  file: src/vsd_sim/vsd_sim/fast.py
+  find: "super().__init__(int(dt_ns), int(max_age_ns), np.zeros(n), np.zeros(n))"
+  replace: "super().__init__(2 * int(dt_ns), int(max_age_ns), np.zeros(n), np.zeros(n))"
+  tests: [tests/test_fast_sim.py]
+
+- id: fast-command-stamp
+  what: the compiled path's stamp drops the nanoseconds (a command answers the wrong state)
+  file: src/vsd_sim/vsd_sim/fast.py
+  find: "return stamp[0] * 1_000_000_000 + stamp[1], "
+  replace: "return stamp[0] * 1_000_000_000, "
+  tests: [tests/test_fast_sim.py]
+
+- id: sim-fast-no-reference-path
+  what: a command the compiled path does not take (other names order, not finite) is dropped instead of judged the reference way
+  file: src/vsd_sim/vsd_sim/sim_node.py
+  find: "        if got is None:\n            self._on_command(self._decode_command(data))"
+  replace: "        if got is None:\n            return"
+  tests: [tests/test_faults_commands.py::test_without_the_compiled_sim_step_the_sim_warns_once_and_steps_the_same]
+
+- id: wire-compiled-no-layout-check
+  what: the compiled decoder accepts any message of the right size (another joint's name, another order)
+  file: src/vsd_ros/vsd_ros/wire.py
+  find: "return _wire.Codec(template, [(off, len(raw)) for off, raw in lay.fixed], arrays)"
+  replace: "return _wire.Codec(template, [(0, 2)], arrays)"
+  tests: [tests/test_fast_wire.py]
+
+- id: wire-decode-into-stamp
+  what: the reference decode_into returns the stamp's fields swapped
+  file: src/vsd_ros/vsd_ros/wire.py
+  find: "        return values[0], values[1]\n"
+  replace: "        return values[1], values[0]\n"
+  tests: [tests/test_fast_wire.py]
