@@ -122,6 +122,11 @@ class ControllerNode(Node):
         self._decode_state = wire.JointStateDecoder(
             fallback=lambda data: deserialize_message(data, JointState))
         self._cmd_encoder = wire.EffortCommandEncoder(self.joint_names)
+        # The compiled codec of the same layout (vsd_ros._wire; equal bytes, tests/test_fast_wire.py)
+        # copies the law's float64 tau as it is: no list per step.
+        codec = wire.compiled(self._cmd_encoder)
+        self._encode_command = codec.encode if codec is not None else (
+            lambda sec, nanosec, tau: self._cmd_encoder.encode(sec, nanosec, tau.tolist()))
         self._state_msg = ControllerState()
         self._state_msg.header.frame_id = BASE_FRAME
         self._state_encoder = self._checked_state_encoder()
@@ -310,8 +315,7 @@ class ControllerNode(Node):
         self._last_ns = ns
         self.counts['answered'] += 1
         stamp = msg.header.stamp
-        self._cmd_pub.publish(self._cmd_encoder.encode(stamp.sec, stamp.nanosec,
-                                                       self.law.views['tau'].tolist()))
+        self._cmd_pub.publish(self._encode_command(stamp.sec, stamp.nanosec, self.law.views['tau']))
         if (self.counts['answered'] - 1) % self.p['state_decimation'] == 0:
             self.counts['states_published'] += 1
             self._publish_state(stamp, x_d, xi_d, values)
