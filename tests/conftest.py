@@ -11,7 +11,7 @@ import sys
 import pytest
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))   # harness: shared with bench/
-from harness import Process, executable  # noqa: E402
+from harness import Process, executable, scaled  # noqa: E402
 
 
 @pytest.fixture
@@ -31,10 +31,11 @@ def processes(tmp_path):
 
 @pytest.fixture
 def run_exe():
-    """`run_exe(pkg, exe, *args, timeout=30) -> CompletedProcess` with text stdout/stderr."""
+    """`run_exe(pkg, exe, *args, timeout=30) -> CompletedProcess` with text stdout/stderr
+    (`timeout` s on the reference machine: scaled to this one)."""
     def run(pkg, exe, *args, timeout=30):
         return subprocess.run([executable(pkg, exe), *args], capture_output=True, text=True,
-                              timeout=timeout, env=os.environ.copy())
+                              timeout=scaled(timeout), env=os.environ.copy())
     return run
 
 

@@ -1,10 +1,13 @@
 """What the tests and the benchmarks share: the installed executables as processes, a spin
-loop with a deadline, and a busy loop on every core (the overload of a slow, shared machine).
+loop with a deadline, a busy loop on every core (the overload of a slow, shared machine), and
+how much slower than the reference machine this one is (`slowness`: every wait's deadline
+scales by it).
 
 tests/conftest.py makes fixtures of these; bench/bench.py imports them the same way
 (`sys.path` gets this directory), so the benchmark runs the nodes exactly as the tests do.
 """
 import contextlib
+import json
 import os
 import signal
 import subprocess
@@ -13,6 +16,39 @@ import time
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 INSTALL = os.path.join(REPO, 'ros2_ws', 'install')
+REFERENCE = os.path.join(REPO, 'bench', 'latest.json')   # its bare_loop_steps_per_s
+
+# Reference / measured bare-loop speed, >= 1: the factor every wait's deadline is multiplied by.
+# 1 unless set (the root conftest.py sets it once per test session from measure_slowness()).
+slowness = 1.0
+
+
+def scaled(seconds):
+    """A wait of `seconds` on the reference machine, on this one (x `slowness`)."""
+    return seconds * slowness
+
+
+def measure_slowness(steps=4000, runs=5):
+    """(slowness, measured steps/s, reference steps/s): the bare closed loop of
+    bench/bench_core.py (law + mj_step, no ROS; ~1 s here), median of `runs`, against the
+    `bare_loop_steps_per_s` of bench/latest.json (the same loop on the machine the deadlines
+    were set on). A machine 3x slower, or one whose cores are shared 3 ways, gives ~3; a
+    faster one 1 (deadlines never shrink). (1.0, None, None) without a reference."""
+    try:
+        with open(REFERENCE) as f:
+            reference = float(json.load(f)['bare_loop_steps_per_s'])
+    except (OSError, ValueError, KeyError, TypeError):
+        return 1.0, None, None
+    sys.path.insert(0, os.path.join(REPO, 'bench'))
+    try:
+        from bench_core import _bare_loop_steps_per_s
+        from vsd_core import arm
+    finally:
+        sys.path.pop(0)
+    desc = arm.load_description()
+    _bare_loop_steps_per_s(desc, steps // 4)                 # warm-up (imports, caches)
+    measured = sorted(_bare_loop_steps_per_s(desc, steps) for _ in range(runs))[runs // 2]
+    return max(1.0, reference / measured), measured, reference
 
 
 def executable(pkg, exe):
@@ -36,27 +72,28 @@ class Process:
         with open(self.log_path) as f:
             return f.read()
 
-    def wait_for(self, text, timeout, spin=None):
-        """Wait until `text` is in the output (True), the process exits or `timeout` s pass.
+    def wait_for(self, text, timeout, spin=None, since=0):
+        """Wait until `text` is in the output after its first `since` characters (True), the
+        process exits or `scaled(timeout)` s pass.
 
         `spin()` is called between looks (e.g. to keep a test-side executor running)."""
-        deadline = time.monotonic() + timeout
-        while text not in self.output:
-            if time.monotonic() > deadline or self.popen.poll() is not None:
-                return text in self.output
+        end = time.monotonic() + scaled(timeout)
+        while text not in self.output[since:]:
+            if time.monotonic() > end or self.popen.poll() is not None:
+                return text in self.output[since:]
             spin() if spin else time.sleep(0.05)
         return True
 
     def kill(self, sig=signal.SIGKILL):
         self.popen.send_signal(sig)
-        return self.popen.wait(timeout=10)
+        return self.popen.wait(timeout=scaled(10))
 
     def stop(self):
-        """SIGINT (the Jazzy shutdown path), then SIGKILL after 10 s; returns the exit code."""
+        """SIGINT (the Jazzy shutdown path), then SIGKILL after scaled(10) s; returns the exit code."""
         if self.popen.poll() is None:
             self.popen.send_signal(signal.SIGINT)
             try:
-                self.popen.wait(timeout=10)
+                self.popen.wait(timeout=scaled(10))
             except subprocess.TimeoutExpired:
                 self.popen.kill()
                 self.popen.wait()
@@ -65,13 +102,13 @@ class Process:
 
 
 def spin_until(executor, condition, timeout, step=0.01):
-    """Spin `executor` until `condition()` is true or `timeout` s of wall time pass.
+    """Spin `executor` until `condition()` is true or `scaled(timeout)` s of wall time pass.
 
     Returns the final value of `condition()`, so `assert spin_until(...)` fails on a timeout.
     """
-    deadline = time.monotonic() + timeout
+    end = time.monotonic() + scaled(timeout)
     while not condition():
-        if time.monotonic() > deadline:
+        if time.monotonic() > end:
             return condition()
         executor.spin_once(timeout_sec=step)
     return True
