@@ -20,6 +20,7 @@ from vsd_msgs.msg import ControllerState
 
 from vsd_core import description, quaternion
 from vsd_core.kinematics import ArmModel
+from harness import scaled
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SEND_GOAL = os.path.join(REPO, 'ros2_ws', 'install', 'vsd_controller', 'lib', 'vsd_controller', 'send_goal')
@@ -48,7 +49,7 @@ def test_panda_reaches_the_rule_goal_over_real_topics(processes, collector, exec
     p = subprocess.Popen([SEND_GOAL, *(f'{v:.9f}' for v in x), '--quat', *(f'{v:.12f}' for v in xyzw),
                           '--wait', '--timeout', '120'],
                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=os.environ.copy())
-    deadline = time.monotonic() + 150.0
+    deadline = time.monotonic() + scaled(150.0)
     while p.poll() is None:
         if time.monotonic() > deadline:
             p.kill()

@@ -6,6 +6,7 @@ import shutil
 import subprocess
 
 import pytest
+from harness import scaled
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 TOOLS = ['bash', 'dirname', 'date', 'mkdir', 'flock', 'python3.11', 'cc', 'c++', 'cmake', 'make',
@@ -26,7 +27,7 @@ def _run(tmp_path, missing=(), env=None):
     (root / 'scripts').mkdir(parents=True)
     shutil.copy(os.path.join(REPO, 'scripts', 'bootstrap.sh'), root / 'scripts')
     return subprocess.run([shutil.which('bash'), str(root / 'scripts' / 'bootstrap.sh')], env=e,
-                          capture_output=True, text=True, timeout=60)
+                          capture_output=True, text=True, timeout=scaled(60))
 
 
 @pytest.mark.parametrize('missing, words', [
@@ -56,6 +57,6 @@ def test_failed_wheel_install_names_the_package(tmp_path):
     (root / 'requirements.txt').write_text('vsd-no-such-wheel-anywhere==0.0.1\n')
     env = dict(os.environ, PIP_NO_INDEX='1', PIP_FIND_LINKS=str(tmp_path))
     r = subprocess.run(['bash', str(root / 'scripts' / 'bootstrap.sh')], env=env,
-                       capture_output=True, text=True, timeout=300)
+                       capture_output=True, text=True, timeout=scaled(300))
     assert r.returncode == 1
     assert 'failed to download or install vsd-no-such-wheel-anywhere==0.0.1' in r.stderr, r.stderr

@@ -21,6 +21,7 @@ from vsd_msgs.msg import ControllerState, EffortCommand
 from vsd_msgs.srv import ResetSim
 
 from vsd_core import arm, dh
+from harness import scaled
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PRODUCTION = os.path.join(REPO, 'config', 'vsd.yaml')
@@ -344,12 +345,12 @@ def test_the_arm_reaches_an_asymmetric_goal_sent_on_goal_pose(context):
         node.create_subscription(JointState, 'joint_states', lambda m: states.append(m.position), DEEP)
         node.create_subscription(PoseStamped, 'setpoint', setpoints.append, SETPOINT_QOS)
         system.add_node(node)
-        assert system.spin_until(lambda: pub.get_subscription_count() > 0 and states, 10.0)
+        assert system.spin_until(lambda: pub.get_subscription_count() > 0 and states, scaled(10.0))
         pub.publish(pose(X_GOAL, ASYM_XYZW))
-        assert system.spin_until(lambda: setpoints, 10.0)
-        system.run_until(system.sim_time + 3.0, timeout=120.0)
+        assert system.spin_until(lambda: setpoints, scaled(10.0))
+        system.run_until(system.sim_time + 3.0, timeout=scaled(120.0))
         states.clear()
-        assert system.spin_until(lambda: len(states) > 10, 10.0)
+        assert system.spin_until(lambda: len(states) > 10, scaled(10.0))
         q = np.array(states[-1])
     finally:
         system.close()

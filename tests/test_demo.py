@@ -9,6 +9,7 @@ import pytest
 
 from vsd_bag import analyze
 from vsd_bringup import claims, demo, parallel, runs
+from harness import scaled
 
 PLAN = {r['name']: r for r in runs.load_plan()}
 # Fig. 4/5 with the set-points 3 s apart instead of 6 s (the quaternion law settles in < 2 s).
@@ -145,7 +146,7 @@ def test_ctrl_c_stops_the_demo_and_leaves_a_complete_bag(processes, tmp_path):
                   '--no-figures', '-o', str(tmp_path))
     stepping = lambda: all(any(n in line and 'x real time' in line for line in p.output.splitlines())  # noqa: E731
                            for n in names)
-    deadline = time.monotonic() + 90.0
+    deadline = time.monotonic() + scaled(90.0)
     while not stepping() and time.monotonic() < deadline and p.popen.poll() is None:
         time.sleep(0.1)
     assert stepping(), p.output                           # both runs are stepping
@@ -282,11 +283,11 @@ def test_a_stuck_run_stops_at_its_deadline_and_names_the_cause(context):
     system = System(param_files=[os.path.join(cfg, 'vsd.yaml'), os.path.join(cfg, 'fig2.yaml')],
                     context=context)
     try:
-        system.run_until(0.2, timeout=60.0)
+        system.run_until(0.2, timeout=scaled(60.0))
         system.sim.set_paused(True)
         t0 = time.monotonic()
         with pytest.raises(TimeoutError, match=r'sim time stuck at t = 0\.200 s for 1 s wall; sim: 200 steps'):
-            system.run_until(1.0, timeout=60.0, stall_timeout=1.0)
+            system.run_until(1.0, timeout=scaled(60.0), stall_timeout=1.0)
         assert time.monotonic() - t0 < 10.0
     finally:
         system.close()
@@ -303,7 +304,7 @@ def test_the_demo_beside_a_running_node_set_runs_on_its_own_domain(processes, tm
     assert user.wait_for('set-point 1', 60.0), user.output
     d = processes('vsd_bringup', 'demo', '--only', 'fig2-quaternion', '--duration', '2',
                   '-o', str(tmp_path), '--no-figures')
-    deadline = time.monotonic() + 180.0
+    deadline = time.monotonic() + scaled(180.0)
     while d.popen.poll() is None and time.monotonic() < deadline:
         time.sleep(0.2)
     assert d.popen.poll() == 0, d.output
@@ -325,7 +326,7 @@ def test_a_domain_in_use_is_refused_with_the_nodes_named(processes, tmp_path, co
     busy = os.environ['ROS_DOMAIN_ID']
     d = processes('vsd_bringup', 'demo', '--only', 'fig2-quaternion', '--duration', '1',
                   '-o', str(tmp_path), '--no-figures', '--domain-id', busy)
-    assert d.popen.wait(timeout=60) == 1, d.output
+    assert d.popen.wait(timeout=scaled(60)) == 1, d.output
     # Refused when the domain is claimed, or (a slow discovery) when the run's nodes are up.
     assert (f'no free DDS domain for the run: {busy}: nodes /goal' in d.output
             or f'DDS domain {busy} is in use: nodes /goal' in d.output), d.output

@@ -11,6 +11,7 @@ import subprocess
 import time
 
 import pytest
+from harness import scaled
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CONFIG = os.path.join(REPO, 'config')
@@ -47,7 +48,7 @@ def mcap_file(bag):
 
 def wait_for_bytes(bag, size, proc, timeout=30.0):
     """Wait until the bag's .mcap holds `size` bytes (some chunks) while `proc` runs."""
-    deadline = time.monotonic() + timeout
+    deadline = time.monotonic() + scaled(timeout)
     while time.monotonic() < deadline and proc.popen.poll() is None:
         f = mcap_file(bag)
         if f is not None and f.stat().st_size >= size:
@@ -151,9 +152,9 @@ def test_other_processes_coming_and_going_leave_no_hole(processes, tmp_path):
         sub = subprocess.Popen([sys.executable, '-c', SECOND_SUBSCRIBER, '1.5'], env=env,
                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         r = subprocess.run([send_goal, *goal, '--wait', '--timeout', '60'], capture_output=True,
-                           text=True, timeout=90, env=env)
+                           text=True, timeout=scaled(90), env=env)
         assert r.returncode == 0, r.stdout + r.stderr
-        sub.wait(timeout=30)
+        sub.wait(timeout=scaled(30))
         rec.popen.send_signal(signal.SIGSTOP)      # a recorder that gets no CPU for 0.5 s
         time.sleep(0.5)
         rec.popen.send_signal(signal.SIGCONT)
@@ -195,7 +196,7 @@ def test_full_disk_stops_the_recorder_and_keeps_what_was_written(processes, run_
     bag = small_disk / 'run'
     rec = processes('vsd_bag', 'record', '-o', str(bag), '--chunk-interval', '0.2', '--no-parameters', *TOPICS)
     assert rec.wait_for('recording /controller/state', 30.0), rec.output
-    code = rec.popen.wait(timeout=60)
+    code = rec.popen.wait(timeout=scaled(60))
     out = rec.output
     assert code == 1, out
     assert f'record: cannot write {bag}/run_0.mcap: disk full' in out, out
@@ -237,9 +238,9 @@ def test_full_disk_simulated(context, monkeypatch, tmp_path):
     monkeypatch.setattr(os, 'write', write)
     try:
         with pytest.raises(BagWriteError, match=r'full_0\.mcap: disk full.*record --recover'):
-            system.run_until(60.0, timeout=60.0)
+            system.run_until(60.0, timeout=scaled(60.0))
         t = system.sim_time
-        system.run_until(t + 0.2, timeout=30.0)             # the loop is not held up by it
+        system.run_until(t + 0.2, timeout=scaled(30.0))             # the loop is not held up by it
     finally:
         monkeypatch.undo()
         steps = system.sim.stats['steps']

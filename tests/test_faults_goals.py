@@ -13,6 +13,7 @@ from sensor_msgs.msg import JointState
 from vsd_msgs.msg import EffortCommand, GoalStatus
 
 from vsd_core import euler, quaternion
+from harness import scaled
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PRODUCTION = os.path.join(REPO, 'config', 'vsd.yaml')
@@ -204,7 +205,7 @@ def test_goal_flood_at_1khz_is_absorbed(context, capfd):
                           and ctl._active is not None and np.allclose(ctl._active[0], sent_good), 10.0)
         system.spin_until(lambda: len(setpoints) >= goal.counts['accepted']
                           and len(rejections) >= goal.counts['rejected'], 5.0)
-        system.spin_until(lambda: False, 0.2)
+        system.spin_until(lambda: False, scaled(0.2))
         err = capfd.readouterr().err
         steps = system.sim.stats['steps']
         limits = np.array(ctl.p['effort_limits'])

@@ -17,6 +17,7 @@ from std_srvs.srv import SetBool
 from vsd_msgs.msg import ControllerState, EffortCommand
 
 from vsd_core.arm import JOINT_NAMES
+from harness import scaled
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PRODUCTION = os.path.join(REPO, 'config', 'vsd.yaml')
@@ -126,7 +127,7 @@ def test_bad_setpoint_on_the_setpoint_topic_is_rejected(ctl, executor, spin, cas
     good.pose.position.x, good.pose.position.y, good.pose.position.z = 0.35, -0.31, 0.25
     good.pose.orientation.x, good.pose.orientation.w = math.sqrt(0.5), math.sqrt(0.5)
     ctl.setpoint_pub.publish(good)
-    deadline, ms = time.monotonic() + 10.0, 0
+    deadline, ms = time.monotonic() + scaled(10.0), 0
     while not (ctl.states and ctl.states[-1].setpoint_active):   # answer states until it is active
         assert time.monotonic() < deadline, 'the good set-point never became active'
         ms += 1
@@ -220,19 +221,19 @@ def test_paused_sim_makes_the_state_stale_and_resume_recovers(context, capfd):
 
     def call(paused):
         future = client.call_async(SetBool.Request(data=paused))
-        assert system.spin_until(future.done, 10.0)
+        assert system.spin_until(future.done, scaled(10.0))
         return future.result()
 
     try:
-        assert system.spin_until(lambda: client.service_is_ready() and sim.physics.time >= 0.05, 10.0)
+        assert system.spin_until(lambda: client.service_is_ready() and sim.physics.time >= 0.05, scaled(10.0))
         assert call(True).success
-        system.spin_until(lambda: False, 0.1)
+        system.spin_until(lambda: False, scaled(0.1))
         n_cmd, t_paused = len(commands), sim.physics.time
-        assert system.spin_until(lambda: ctl._stale, 3.0), 'the controller never said stale'
-        system.spin_until(lambda: False, 0.3)
+        assert system.spin_until(lambda: ctl._stale, scaled(3.0)), 'the controller never said stale'
+        system.spin_until(lambda: False, scaled(0.3))
         assert len(commands) == n_cmd and sim.physics.time == t_paused
         assert call(False).success
-        assert system.spin_until(lambda: sim.physics.time >= t_paused + 0.05, 10.0)
+        assert system.spin_until(lambda: sim.physics.time >= t_paused + 0.05, scaled(10.0))
         assert not ctl._stale and len(commands) > n_cmd + 40
         assert sim.stats['command_timeouts'] == 0
     finally:

@@ -5,6 +5,7 @@ import os
 import re
 import subprocess
 import sys
+from harness import scaled
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 FAULTS_MD = os.path.join(REPO, 'docs', 'FAULTS.md')
@@ -16,7 +17,7 @@ ROW_ID = re.compile(r'^\|.*\| `(test_faults_\w+\.py::[^`]+)` \|$')
 
 def _run(*args, timeout=60):
     return subprocess.run([sys.executable, *args], cwd=REPO, capture_output=True, text=True,
-                          timeout=timeout, env=os.environ.copy())
+                          timeout=scaled(timeout), env=os.environ.copy())
 
 
 def table_ids():

@@ -18,6 +18,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from vsd_core import arm, quaternion, urdf
+from harness import scaled
 
 REPO = Path(__file__).resolve().parents[1]
 FIG2 = [REPO / 'config' / 'vsd.yaml', REPO / 'config' / 'fig2.yaml']
@@ -77,7 +78,7 @@ class Client:
 
     def close(self):
         self.stop.set()
-        self._thread.join(timeout=10)
+        self._thread.join(timeout=scaled(10))
         assert not self._thread.is_alive()
 
     def decoded(self, topic):
@@ -118,19 +119,19 @@ def served():
         assert system.spin_until(lambda: {'/tf', '/tf_static', '/robot_description', '/controller/state'}
                                  <= set(view.counts), 20.0), view.counts
         early = Client(view.port)
-        assert system.spin_until(lambda: early.subscribed.is_set() or early.error, 20.0)
-        system.spin_until(lambda: False, 0.3)      # the subscriptions reach the server
+        assert system.spin_until(lambda: early.subscribed.is_set() or early.error, scaled(20.0))
+        system.spin_until(lambda: False, scaled(0.3))      # the subscriptions reach the server
         states.clear()
         system.sim.set_paused(False)
         t0 = time.monotonic()
-        system.run_until(0.6, timeout=120.0)
+        system.run_until(0.6, timeout=scaled(120.0))
         system.sim.set_paused(True)
         wall = time.monotonic() - t0
-        system.spin_until(lambda: False, 0.5)      # the last messages go out
+        system.spin_until(lambda: False, scaled(0.5))      # the last messages go out
         early.close()
         late = Client(view.port)
-        assert system.spin_until(lambda: late.subscribed.is_set() or late.error, 20.0)
-        system.spin_until(lambda: False, 0.5)
+        assert system.spin_until(lambda: late.subscribed.is_set() or late.error, scaled(20.0))
+        system.spin_until(lambda: False, scaled(0.5))
         late.close()
         counts = dict(view.counts)
     finally:
@@ -256,7 +257,7 @@ def test_port_in_use_is_one_clear_error(served, tmp_path):
     try:
         exe = REPO / 'ros2_ws' / 'install' / 'vsd_viz' / 'lib' / 'vsd_viz' / 'foxglove_view'
         res = subprocess.run([exe, '--ros-args', '-p', f'port:={port}'], capture_output=True,
-                             text=True, timeout=60)
+                             text=True, timeout=scaled(60))
     finally:
         sock.close()
     assert res.returncode == 2, res.stderr

@@ -7,6 +7,7 @@ import subprocess
 import sys
 
 import pytest
+from harness import scaled
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -49,7 +50,7 @@ def test_a_mutation_whose_text_moved_is_a_loud_error(mutants, tmp_path):
 
 def test_the_command_line_check_passes_and_names_the_count():
     r = subprocess.run([sys.executable, os.path.join(REPO, 'scripts', 'mutants.py'), '--check'],
-                       capture_output=True, text=True, timeout=60, cwd=REPO)
+                       capture_output=True, text=True, timeout=scaled(60), cwd=REPO)
     assert r.returncode == 0, r.stdout + r.stderr
     assert r.stdout.startswith('mutants: ') and 'mutations fit the code' in r.stdout
 

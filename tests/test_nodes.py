@@ -19,6 +19,7 @@ from vsd_msgs.msg import ControllerState, GoalStatus
 from vsd_bringup.system import System
 from vsd_core import euler, quaternion
 from vsd_core.kinematics import ArmModel
+from harness import scaled
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CONFIG = os.path.join(REPO, 'config')
@@ -54,7 +55,7 @@ def run_fig2(context, t_end, overrides=None, timeout=120.0):
     system = System(param_files=FIG2, context=context, overrides=overrides)
     col = Collector(context, {'joint_states': JointState, 'controller/state': ControllerState})
     system.add_node(col.node)
-    system.run_until(t_end, timeout=timeout)
+    system.run_until(t_end, timeout=scaled(timeout))
     return system, col
 
 
@@ -62,7 +63,7 @@ def test_fig2_converges_in_one_process_with_production_yaml(context):
     system, col = run_fig2(context, 5.0)
     # Messages still in flight when the loop stopped are spun in, so none is missed below.
     steps = system.sim.stats['steps']
-    system.spin_until(lambda: len(col.msgs['controller/state']) >= steps, 5.0)
+    system.spin_until(lambda: len(col.msgs['controller/state']) >= steps, scaled(5.0))
     system.close()
     states = col.msgs['controller/state']
     assert len(states) >= 5000
@@ -118,7 +119,7 @@ def _stop(procs):
     outputs = []
     for p in procs:
         try:
-            out, _ = p.communicate(timeout=10)
+            out, _ = p.communicate(timeout=scaled(10))
         except subprocess.TimeoutExpired:
             p.kill()
             out, _ = p.communicate()
@@ -140,7 +141,7 @@ def test_multiprocess_send_goal_converges(context, executor, spin):
         assert spin(executor, lambda: len(col.msgs['joint_states']) > 10, 30.0), 'no joint_states'
         goal = subprocess.run([os.path.join(INSTALL, 'vsd_controller', 'lib', 'vsd_controller', 'send_goal'),
                                '0.35', '-0.31', '0.3', '--zxy', '90', '25', '0', '--wait', '--timeout', '120'],
-                              capture_output=True, text=True, timeout=150, env=os.environ.copy())
+                              capture_output=True, text=True, timeout=scaled(150), env=os.environ.copy())
         assert goal.returncode == 0, goal.stdout + goal.stderr
         assert 'reached' in goal.stdout + goal.stderr
         # Drain what queued up during the move, then judge the newest state.
@@ -171,7 +172,7 @@ def test_runtime_parameters_take_effect_or_are_rejected(context):
     node = rclpy.create_node('param_test', context=context)
     system.add_node(node)
     client = AsyncParameterClient(node, 'controller')
-    assert system.spin_until(lambda: client.services_are_ready(), 10.0)
+    assert system.spin_until(lambda: client.services_are_ready(), scaled(10.0))
     spin = lambda ex, cond, t: system.spin_until(cond, t)  # noqa: E731
 
     [ok] = _set(system.executor, spin, client, [Parameter('kp', value=800.0)])
@@ -298,7 +299,7 @@ def test_send_goal_usage_errors():
     for args in ([], ['0.3', '0.1'], ['a', 'b', 'c', '--zxy', '0', '0', '0'],
                  ['0.3', '0.1', '0.2', '--zxy', '0', '0', '0', '--quat', '0', '0', '0', '1'],
                  ['0.3', 'nan', '0.2', '--zxy', '0', '0', '0']):
-        r = subprocess.run([exe, *args], capture_output=True, text=True, timeout=30)
+        r = subprocess.run([exe, *args], capture_output=True, text=True, timeout=scaled(30))
         assert r.returncode == 2, (args, r.stdout, r.stderr)
         assert 'usage: send_goal' in r.stderr, (args, r.stderr)
 
@@ -329,7 +330,7 @@ def test_timed_sequence_switches_at_its_exact_sim_times(context):
             Parameter('sequence_orientations_zxy_deg', value=[90.0, 25.0, 0.0] * 3)]
     system, col = run_fig2(context, 0.3, overrides={'goal': goal}, timeout=30.0)
     steps = system.sim.stats['steps']
-    system.spin_until(lambda: len(col.msgs['controller/state']) >= steps, 5.0)
+    system.spin_until(lambda: len(col.msgs['controller/state']) >= steps, scaled(5.0))
     system.close()
     used = {}
     for s in col.msgs['controller/state']:

@@ -12,6 +12,7 @@ import sys
 import xml.etree.ElementTree as ET
 
 import pytest
+from harness import scaled
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SRC = os.path.join(REPO, 'src')
@@ -101,6 +102,6 @@ def test_ros_free_modules_load_without_rclpy():
             f'for m in {core + ROS_FREE!r}:\n'
             '    importlib.import_module(m)\n'
             "print(sorted(m for m in sys.modules if m.split('.')[0] in ('rclpy', 'rcl_interfaces')))\n")
-    r = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=120)
+    r = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=scaled(120))
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip() == '[]', f'rclpy loaded by a ROS-free module: {r.stdout}'

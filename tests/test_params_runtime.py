@@ -31,6 +31,7 @@ from vsd_core.kinematics import ArmModel
 from vsd_ros import qos
 from vsd_sim.sim_node import SPECS as SIM_SPECS, SimNode
 from vsd_viz.foxglove_view import SPECS as VIEW_SPECS
+from harness import scaled
 
 DESC = arm.load_description()
 JOINTS = list(arm.JOINT_NAMES)
@@ -95,7 +96,7 @@ class Env:
         return self.driver.create_publisher(msg_type, topic, profile)
 
     def spin_until(self, condition, timeout=10.0):
-        deadline = time.monotonic() + timeout
+        deadline = time.monotonic() + scaled(timeout)
         while not condition():
             if time.monotonic() > deadline:
                 return condition()

@@ -15,6 +15,7 @@ from geometry_msgs.msg import PoseStamped
 from vsd_msgs.msg import GoalStatus
 
 from vsd_bringup.system import System
+from harness import scaled
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CONFIG = os.path.join(REPO, 'config')
@@ -28,7 +29,7 @@ def send_goal(spin, *args, timeout=60.0):
     """Run send_goal while `spin()` keeps this process's nodes going; (exit code, output)."""
     p = subprocess.Popen([SEND_GOAL, *args], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                          text=True, env=os.environ.copy())
-    deadline = time.monotonic() + timeout
+    deadline = time.monotonic() + scaled(timeout)
     while p.poll() is None:
         if time.monotonic() > deadline:
             p.kill()

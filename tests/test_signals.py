@@ -12,6 +12,7 @@ import time
 
 import numpy as np
 import pytest
+from harness import scaled
 
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -36,7 +37,7 @@ def _signal_all(procs, sequence, seed):
 
 
 def _wait_all(procs, timeout=30.0):
-    deadline = time.monotonic() + timeout
+    deadline = time.monotonic() + scaled(timeout)
     for p in procs:
         try:
             p.popen.wait(timeout=max(0.1, deadline - time.monotonic()))

@@ -15,6 +15,7 @@ from vsd_msgs.srv import ResetSim, StepSim
 from vsd_bringup.system import System
 from vsd_core import euler, quaternion
 from vsd_core.kinematics import ArmModel
+from harness import scaled
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 FIG2 = [os.path.join(REPO, 'config', f) for f in ('vsd.yaml', 'fig2.yaml')]
@@ -32,11 +33,11 @@ def rig(context):
                'step': node.create_client(StepSim, 'sim/step'),
                'reset': node.create_client(ResetSim, 'sim/reset')}
     system.add_node(node)
-    assert system.spin_until(lambda: all(c.service_is_ready() for c in clients.values()), 10.0)
+    assert system.spin_until(lambda: all(c.service_is_ready() for c in clients.values()), scaled(10.0))
 
     def call(name, request):
         future = clients[name].call_async(request)
-        assert system.spin_until(future.done, 10.0), name
+        assert system.spin_until(future.done, scaled(10.0)), name
         return future.result()
 
     yield system, states, status, call
@@ -48,16 +49,16 @@ def test_pause_step_resume(rig):
     system.run_until(0.2)
     assert call('pause', SetBool.Request(data=True)).success
     t_paused = system.sim_time
-    system.spin_until(lambda: False, 0.3)
+    system.spin_until(lambda: False, scaled(0.3))
     assert system.sim_time == t_paused, 'time advanced while paused'
     states.clear()
     res = call('step', StepSim.Request(steps=10))
     assert res.success and res.sim_time == pytest.approx(t_paused + 0.010)
-    system.spin_until(lambda: len(states) >= 10, 5.0)
+    system.spin_until(lambda: len(states) >= 10, scaled(5.0))
     ns = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in states]
     assert np.diff(ns).tolist() == [1_000_000] * 9
     assert call('pause', SetBool.Request(data=False)).success
-    system.run_until(t_paused + 0.2, timeout=30.0)      # lockstep resumes
+    system.run_until(t_paused + 0.2, timeout=scaled(30.0))      # lockstep resumes
     assert system.sim.stats['command_timeouts'] == 0
 
 
@@ -133,8 +134,8 @@ def test_realtime_mode_holds_the_latest_command_and_reports_timing(context):
     node.create_subscription(SimStatus, 'sim/status', status.append, 10)
     system.add_node(node)
     try:
-        system.run_until(5.0, timeout=60.0)      # the lockstep test's 5 s: brake steps slow it
-        assert system.spin_until(lambda: len(status) >= 4, 5.0)
+        system.run_until(5.0, timeout=scaled(60.0))      # the lockstep test's 5 s: brake steps slow it
+        assert system.spin_until(lambda: len(status) >= 4, scaled(5.0))
     finally:
         x, R = ArmModel().forward(system.sim.physics.q)
         system.close()

@@ -21,6 +21,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from vsd_core import arm, dh, quaternion, urdf
 from vsd_core.frames import ArmFrames
+from harness import scaled
 
 REPO = Path(__file__).resolve().parents[1]
 INSTALL = REPO / 'ros2_ws' / 'install'
@@ -77,16 +78,16 @@ def test_arm_urdf_cli_checks_and_writes(tmp_path):
     exe = INSTALL / 'vsd_core' / 'lib' / 'vsd_core' / 'arm_urdf'
     out = tmp_path / 'arm.urdf'
     assert subprocess.run([exe, '--arm-description', REPO / 'config' / 'arm.yaml', '-o', out],
-                          timeout=60).returncode == 0
-    ok = subprocess.run([exe, '--check', COMMITTED_URDF], capture_output=True, text=True, timeout=60)
+                          timeout=scaled(60)).returncode == 0
+    ok = subprocess.run([exe, '--check', COMMITTED_URDF], capture_output=True, text=True, timeout=scaled(60))
     assert ok.returncode == 0 and 'current' in ok.stderr
     edited = out.read_text().replace('effort="150.0"', 'effort="151.0"', 1)
     assert edited != out.read_text()
     out.write_text(edited)
-    stale = subprocess.run([exe, '--check', out], capture_output=True, text=True, timeout=60)
+    stale = subprocess.run([exe, '--check', out], capture_output=True, text=True, timeout=scaled(60))
     assert stale.returncode == 1 and 'NOT current' in stale.stderr
     bad = subprocess.run([exe, '--arm-description', tmp_path / 'missing.yaml'], capture_output=True,
-                         text=True, timeout=60)
+                         text=True, timeout=scaled(60))
     assert bad.returncode == 2 and 'missing.yaml' in bad.stderr
 
 
@@ -244,7 +245,7 @@ def test_tf2_msgs_has_the_stock_type_hash_and_the_fallback_never_shadows(tmp_pat
     # A stock colcon build of the repository (e.g. the clone in a workspace's src/) skips it.
     listed = subprocess.run(['colcon', '--log-base', str(tmp_path), 'list', '--names-only',
                              '--base-paths', str(REPO)],
-                            capture_output=True, text=True, timeout=120, cwd=REPO)
+                            capture_output=True, text=True, timeout=scaled(120), cwd=REPO)
     assert listed.returncode == 0, listed.stderr
     names = listed.stdout.split()
     assert 'vsd_core' in names and 'tf2_msgs' not in names
@@ -279,17 +280,17 @@ def live(tmp_path_factory):
         wanted = ('/tf', '/tf_static', '/robot_description', '/joint_states')
         assert system.spin_until(lambda: (recorder.discover() or True)
                                  and all(t in recorder.bag.topics for t in wanted), 30.0), recorder.bag.topics
-        system.spin_until(lambda: False, 0.3)
+        system.spin_until(lambda: False, scaled(0.3))
         # Before the subscriptions matched, the paused sim's first state made one /tf each.
         before = dict(sim_tf=system.sim.tf.published, goal_tf=system.goal._tf.published)
         got['/tf'].clear()
         system.sim.set_paused(False)
-        system.run_until(0.6, timeout=120.0)
+        system.run_until(0.6, timeout=scaled(120.0))
         system.sim.set_paused(True)
         counts = dict(sim_tf=system.sim.tf.published - before['sim_tf'],
                       goal_tf=system.goal._tf.published - before['goal_tf'])
         sent = sum(counts.values())
-        assert system.spin_until(lambda: len(got['/tf']) >= sent and recorder.counts.get('/tf', 0) >= sent, 10.0)
+        assert system.spin_until(lambda: len(got['/tf']) >= sent and recorder.counts.get('/tf', 0) >= sent, scaled(10.0))
         recorder.close()
     finally:
         if system is not None:

@@ -11,6 +11,7 @@ import pytest
 from vsd_bag.reader import BagError, BagReader
 from vsd_bag.writer import BagWriter, _DirectStream
 from vsd_ros.signals import stop_on_signals
+from harness import scaled
 
 N = 40              # messages written before the signal arrives inside the next one
 TOPIC = '/joint_states'
@@ -159,7 +160,7 @@ def test_a_late_signal_forces_the_exit_without_an_exception():
             '    os.kill(os.getpid(), signal.SIGINT); time.sleep(0.2)\n'
             '    os.kill(os.getpid(), signal.SIGTERM); time.sleep(5)\n'
             'print("not forced")\n')
-    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=30)
+    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=scaled(30))
     assert out.returncode == 128 + signal.SIGTERM, out
     assert 'forced stop' in out.stderr and 'Traceback' not in out.stderr
 
@@ -179,12 +180,12 @@ def test_a_stop_that_hangs_past_its_deadline_ends_with_the_stacks():
             '    stuck_in_close()\n'
             'print("not forced")\n')
     t0 = time.monotonic()
-    out = subprocess.run([sys.executable, '-c', hang], capture_output=True, text=True, timeout=30)
+    out = subprocess.run([sys.executable, '-c', hang], capture_output=True, text=True, timeout=scaled(30))
     assert out.returncode == 128 + signal.SIGINT, out
     assert time.monotonic() - t0 < 20.0
     assert 'forced stop: still stopping 0.5 s after signal 2' in out.stderr, out.stderr
     assert 'stuck_in_close' in out.stderr and 'not forced' not in out.stdout
     in_time = hang.replace('    stuck_in_close()\n', '').replace('print("not forced")',
                                                                      'time.sleep(1.0); print("done")')
-    out = subprocess.run([sys.executable, '-c', in_time], capture_output=True, text=True, timeout=30)
+    out = subprocess.run([sys.executable, '-c', in_time], capture_output=True, text=True, timeout=scaled(30))
     assert out.returncode == 0 and out.stdout.strip() == 'done', out

@@ -2,6 +2,7 @@
 import numpy as np
 import pytest
 import yaml
+from harness import scaled
 
 STEPS = 10_000          # 10 s of sim time at 1 kHz
 BURST = 25              # steps published between waits (a lockstep sim faster than real time)
@@ -100,7 +101,7 @@ def recorded(tmp_path_factory):
 
 def _spin(executor, condition, timeout):
     import time
-    deadline = time.monotonic() + timeout
+    deadline = time.monotonic() + scaled(timeout)
     while not condition():
         if time.monotonic() > deadline:
             return condition()
@@ -279,7 +280,7 @@ def test_full_disk_stops_the_recorder_with_a_clear_error(tmp_path, context, exec
     executor.add_node(rec)
     os.write = write
     try:
-        deadline = time.monotonic() + 15.0
+        deadline = time.monotonic() + scaled(15.0)
         while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.05)
         with pytest.raises(BagWriteError, match=r'full_0\.mcap: disk full'):

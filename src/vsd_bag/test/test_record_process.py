@@ -7,6 +7,7 @@ import time
 
 import numpy as np
 import pytest
+from harness import scaled
 
 PUBLISH_S = 2.5  # s of wall time at 1 kHz
 
@@ -31,7 +32,7 @@ def _run(context, executor, tmp_path, sig):
                             stdout=log, stderr=subprocess.STDOUT)
     sent = []
     try:
-        deadline = time.monotonic() + 30.0
+        deadline = time.monotonic() + scaled(30.0)
         while js_pub.get_subscription_count() < 1 or clock_pub.get_subscription_count() < 1:
             assert time.monotonic() < deadline, 'the recorder never subscribed'
             assert proc.poll() is None, (tmp_path / 'record.log').read_text()
@@ -55,7 +56,7 @@ def _run(context, executor, tmp_path, sig):
             time.sleep(1.0)  # let the recorder take in the tail before it closes
         kill_time = time.monotonic()
         proc.send_signal(sig)
-        code = proc.wait(timeout=15.0)
+        code = proc.wait(timeout=scaled(15.0))
     finally:
         if proc.poll() is None:
             proc.kill()

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from vsd_ros import cdr, msgdefs
+from harness import scaled
 
 JOINTS = [f'joint{i}' for i in range(1, 8)]
 TORQUES = ('tau', 'tau_position', 'tau_orientation', 'tau_damping', 'tau_gravity', 'tau_posture')
@@ -116,5 +117,5 @@ def test_sequences_of_messages_and_missing_variable_parts(store):
 def test_the_wire_modules_import_without_rclpy():
     code = ('import sys; import vsd_ros.cdr, vsd_ros.msgdefs, vsd_ros.wire; '
             "assert not [m for m in sys.modules if m.startswith('rclpy')], 'rclpy imported'")
-    r = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=60)
+    r = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=scaled(60))
     assert r.returncode == 0, r.stderr

@@ -11,6 +11,7 @@ import pytest
 import yaml
 
 from vsd_study import cli, execute, spec, table, trial
+from harness import scaled
 
 # 12 short trials: each channel's damping ratio almost zero or well damped, C0 small (so the
 # law's damping is what damps), from three start configurations along the self-motion.
@@ -172,14 +173,14 @@ def test_ctrl_c_keeps_finished_trials_and_the_rerun_completes(tmp_path):
     p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                          start_new_session=True)
     try:
-        deadline = time.monotonic() + 180.0
+        deadline = time.monotonic() + scaled(180.0)
         while time.monotonic() < deadline and p.poll() is None:
             if csv.exists() and csv.read_text().count('\n') >= 1 + 5:
                 break
             time.sleep(0.2)
         assert p.poll() is None, p.communicate()[0]
         os.killpg(p.pid, signal.SIGINT)           # Ctrl-C in a terminal: the whole group
-        output = p.communicate(timeout=60)[0]
+        output = p.communicate(timeout=scaled(60))[0]
     finally:
         if p.poll() is None:
             os.killpg(p.pid, signal.SIGKILL)
