@@ -3,8 +3,9 @@
   scripts/with-env.sh python scripts/faults_md.py          (rewrites docs/FAULTS.md, prints the count)
   scripts/with-env.sh python scripts/faults_md.py --check  (exit 1 if docs/FAULTS.md is not what it would write)
 """
-import argparse, importlib.util, os
+import argparse, importlib.util, os, sys
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, f'{REPO}/tests')   # the fault tests import harness, as under pytest
 def load(name):
     spec = importlib.util.spec_from_file_location(name, f'{REPO}/tests/{name}.py')
     m = importlib.util.module_from_spec(spec); spec.loader.exec_module(m); return m
@@ -73,7 +74,7 @@ for p in ('hold', 'brake', 'zero'):
                 "the brake: MuJoCo's bias torques (gravity, Coriolis) of the last step minus 2 N m s x qdot, checked against MuJoCo; the kinetic energy only falls; WARN '… (> max_command_age 5 ms): stepping with the brake'")
     row(A, f'real-time mode, `timeout_policy: {p}`: one command, then the controller falls silent', f'the command is applied while it is at most `max_command_age` (5 ms) old, never after; then every step goes with {fallback}; `expired_steps` counted', tid('commands', 'test_realtime_command_older_than_max_command_age_is_not_applied', p))
 row(A, 'real-time mode: a command answering a state 30 ms back', "dropped on arrival, never applied (`expired_commands`); WARN '… ms old (> max_command_age 5 ms): not applied'", tid('commands', 'test_realtime_command_too_old_on_arrival_is_not_applied'))
-row(A, 'controller process SIGKILLed mid-run (multi-process), then a new controller process', "the sim applies `hold`: one step per command_timeout, 1 ms apart, with the held command (the last one the controller sent, non-zero: identical efforts) while it is at most `max_command_age` old (5 steps), then the brake (checked against MuJoCo); finite, within limits; WARN 'no effort_command … stepping with the hold policy' and '… stepping with the brake'; the new controller restores lockstep (INFO 'lockstep again'); no traceback", tid('commands', 'test_killed_controller_meets_the_timeout_policy_and_a_new_one_resumes_lockstep'))
+row(A, 'controller process stalled past command_timeout (SIGSTOP, SIGCONT), later SIGKILLed mid-run (multi-process), then a new controller process', "the stall: held, then 'lockstep again'; the kill: the sim applies `hold`: one step per command_timeout, 1 ms apart, with the held command (the last one the controller sent, non-zero: identical efforts) while it is at most `max_command_age` old (5 steps), then the brake (checked against MuJoCo); finite, within limits; WARN 'no effort_command … stepping with the hold policy' and '… stepping with the brake'; the new controller restores lockstep (INFO 'lockstep again'); no traceback", tid('commands', 'test_killed_controller_meets_the_timeout_policy_and_a_new_one_resumes_lockstep'))
 
 A = 'Parameters'
 texts = {'sim-broken-yaml': 'sim: params file with a YAML syntax error', 'sim-missing-file': 'sim: params file that does not exist',

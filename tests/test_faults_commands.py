@@ -278,9 +278,10 @@ def test_realtime_command_too_old_on_arrival_is_not_applied(sim_rig, executor, s
 
 def test_killed_controller_meets_the_timeout_policy_and_a_new_one_resumes_lockstep(
         processes, collector, executor, spin):
-    """Multi-process: SIGKILL the controller mid-run; the sim steps once per command_timeout
-    with the held command while it is at most max_command_age (5 ms: 5 steps) old, then with
-    the brake; it stays finite and logs both; a new controller process restores lockstep."""
+    """Multi-process: a controller stalled past command_timeout (SIGSTOP, then SIGCONT) is
+    held and lockstep resumes; then SIGKILL it: the sim steps once per command_timeout with
+    the held command while it is at most max_command_age (5 ms: 5 steps) old, then with the
+    brake; it stays finite and logs both; a new controller process restores lockstep."""
     ros = ['--ros-args', '--params-file', PRODUCTION]
     # A deep reader queue: the test does not spin while it kills the controller, and a busy
     # machine's lockstep runs well over the collector's usual 1000 states meanwhile (the
@@ -288,18 +289,35 @@ def test_killed_controller_meets_the_timeout_policy_and_a_new_one_resumes_lockst
     col = collector({'joint_states': JointState},
                     qos=QoSProfile(depth=20_000, reliability=ReliabilityPolicy.RELIABLE))
     states = col.msgs['joint_states']
-    sim = processes('vsd_sim', 'sim_node', *ros, '-p', 'command_timeout:=0.2')
+    # warn_period 0: every timeout is logged (throttled, the one after the kill could be
+    # swallowed by one a slow machine's controller caused less than a second before it).
+    sim = processes('vsd_sim', 'sim_node', *ros, '-p', 'command_timeout:=0.2', '-p', 'warn_period:=0.0')
+    # The controller only once the collector gets the sim's states: lockstep starts with the
+    # collector matched, so it sees every state from the first step on (none published before).
+    assert spin(executor, lambda: states, 30.0), sim.output
     controller = processes('vsd_controller', 'controller_node', *ros)
     spin_a_bit = lambda: executor.spin_once(timeout_sec=0.02)  # noqa: E731
     assert spin(executor, lambda: len(states) > 300, 30.0), sim.output + controller.output
+    # A live controller stalled past command_timeout, as a slow machine's may be (SIGSTOP):
+    # the sim holds, then lockstep again once it answers. The kill below must be told apart
+    # from it: the first timeout in the whole log is this one, not the one after the kill.
+    controller.popen.send_signal(signal.SIGSTOP)
+    try:
+        assert sim.wait_for('stepping with the hold policy', 10.0, spin_a_bit), sim.output
+    finally:
+        controller.popen.send_signal(signal.SIGCONT)
+    assert sim.wait_for('lockstep again', 10.0, spin_a_bit), sim.output
+    n_resumed = len(states)
+    assert spin(executor, lambda: len(states) > n_resumed + 300, 30.0), sim.output + controller.output
+    since = len(sim.output)                   # what the sim logs from here on is about the kill
     assert controller.kill(signal.SIGKILL) == -signal.SIGKILL
     t_kill = time.monotonic()
-    assert sim.wait_for('stepping with the hold policy', 10.0, spin_a_bit), sim.output
-    t_last = re.search(r'no effort_command for t = (\d+\.\d{3}) s within', sim.output)
+    assert sim.wait_for('stepping with the hold policy', 10.0, spin_a_bit, since=since), sim.output
+    t_last = re.search(r'no effort_command for t = (\d+\.\d{3}) s within', sim.output[since:])
     assert t_last, sim.output
     ns_last = round(float(t_last[1]) * 1000) * 1_000_000
     # 5 timeout steps with the held command, then the brake: wait for 3 braked states.
-    assert sim.wait_for('stepping with the brake', 10.0, spin_a_bit), sim.output
+    assert sim.wait_for('stepping with the brake', 10.0, spin_a_bit, since=since), sim.output
     assert spin(executor, lambda: stamp_ns(states[-1]) >= ns_last + 8_000_000, 10.0)
     timed_out = [s for s in states if stamp_ns(s) > ns_last]
     # The held command is the last command the controller sent: the state it stepped to (the
@@ -316,8 +334,9 @@ def test_killed_controller_meets_the_timeout_policy_and_a_new_one_resumes_lockst
     assert np.all(np.diff([stamp_ns(s) for s in timed_out]) == 1_000_000)
     # About one step per command_timeout: the sim did not run on without a controller.
     assert len(timed_out) <= (time.monotonic() - t_kill) / 0.2 + 2
+    since = len(sim.output)
     processes('vsd_controller', 'controller_node', *ros)
-    assert sim.wait_for('lockstep again', 20.0, spin_a_bit), sim.output
+    assert sim.wait_for('lockstep again', 20.0, spin_a_bit, since=since), sim.output
     n_back = len(states)
     assert spin(executor, lambda: len(states) > n_back + 300, 30.0), sim.output
     assert_finite(states)
