@@ -13,6 +13,9 @@ Prints a table and writes bench/latest.json. Sections, in this order:
              real-time factor and command age from the sim's ~/status, the controller's compute
              time, messages missing from the bag; the same again with a busy loop on every core
              (overload); paced lockstep at real_time_factor 1 in one process (the factor reached)
+  idle       all_in_one (production YAML, no goal) as a process: paced at real time by default,
+             the cores' worth of CPU it uses and the factor it reaches; with real_time_factor 0
+             the factor it reaches (figures the tests asserted until issue 22)
   bag        recorder and raw MCAP writer throughput, analysis read speed (bench/bench_bag.py)
   study      gain-study trials/s serially and on a local Ray with 2 workers, Ray's start-up time,
              the cost model of a 10^5-trial study (bench/bench_study.py)
@@ -52,15 +55,15 @@ sys.path.insert(0, str(HERE))          # bench_core, bench_bag, bench_floor
 sys.path.insert(0, str(REPO / 'tests'))   # harness: the processes and waits the tests use
 from harness import Process, busy_loops, spin_until  # noqa: E402
 
-SECTIONS = ('bare', 'inproc', 'floor', 'multiproc', 'realtime', 'bag', 'study', 'demo')
+SECTIONS = ('bare', 'inproc', 'floor', 'multiproc', 'realtime', 'idle', 'bag', 'study', 'demo')
 # demo_plan: None = the whole of config/demo.yaml as `make demo` runs it; else (the first n runs
 # of it, each for duration s)
 FULL = dict(bare_steps=20_000, inproc_s=5.0, floor_rounds=3, floor_s=3.0, multiproc_s=8.0,
             realtime_s=60.0, overload_s=30.0, paced_s=10.0, recorder_msgs=50_000, raw_msgs=100_000,
-            analysis_msgs=1_000_000, study_trials=40, demo_plan=None)
+            analysis_msgs=1_000_000, study_trials=40, demo_plan=None, idle_s=10.0)
 QUICK = dict(bare_steps=3_000, inproc_s=1.5, floor_rounds=2, floor_s=1.0, multiproc_s=3.0,
              realtime_s=6.0, overload_s=4.0, paced_s=2.0, recorder_msgs=5_000, raw_msgs=20_000,
-             analysis_msgs=100_000, study_trials=8,
+             analysis_msgs=100_000, study_trials=8, idle_s=3.0,
              demo_plan=(2, 1.0))
 TARGETS = {   # issue 7; a figure without a target is informative
     'lockstep_inproc_rtf': ('>=', 10.0),
@@ -78,6 +81,12 @@ TARGETS = {   # issue 7; a figure without a target is informative
     'realtime_overload_recorder_lost_messages': ('<=', 0),
     'paced_rtf': ('~', 1.0),
     'lockstep_vs_floor': ('>=', 0.8),    # issue 17
+    # issue 22: the figures tests/test_realtime.py asserted, now targets here
+    'realtime_command_age_us.p50': ('<=', 2000.0),
+    'realtime_overload_command_age_us.p50': ('<=', 2000.0),
+    'idle_all_in_one_cpu': ('<=', 0.75),
+    'idle_all_in_one_rtf': ('~', 1.0),
+    'all_in_one_unpaced_rtf': ('>=', 1.1),
 }
 
 
@@ -452,6 +461,42 @@ def bench_realtime(cfg):
     return out
 
 
+# ---- idle all_in_one -----------------------------------------------------------------------
+def _cpu_seconds(pid):
+    """User + system CPU time of process `pid` (Linux /proc), s."""
+    with open(f'/proc/{pid}/stat') as f:
+        fields = f.read().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+def all_in_one_run(seconds, *args):
+    """all_in_one (production YAML, no goal, `args`) as a process for `seconds` once it steps:
+    (cores' worth of CPU it used, sim time / wall time), from the sim's ~/status."""
+    tmp = tempfile.mkdtemp(prefix='vsd_bench_idle_')
+    procs, watch = Processes(tmp), StatusWatch()
+    try:
+        proc = procs.start('vsd_bringup', 'all_in_one', '--ros-args', '--params-file', VSD, *args)
+        windows = watch.stepping_windows(1, 60.0)
+        cpu0, wall0, sim0 = _cpu_seconds(proc.popen.pid), time.monotonic(), windows[-1][1].sim_time
+        n = len(watch.status)
+        watch.spin_until(lambda: time.monotonic() - wall0 >= seconds and len(watch.status) > n, seconds + 10.0)
+        cpu1, (wall1, last) = _cpu_seconds(proc.popen.pid), watch.status[-1]
+    except RuntimeError as e:
+        raise RuntimeError(f'{e}\n{procs.logs()}') from None
+    finally:
+        watch.close()
+        procs.stop()
+        shutil.rmtree(tmp, ignore_errors=True)
+    wall = time.monotonic() - wall0
+    return round((cpu1 - cpu0) / wall, 3), round((last.sim_time - sim0) / (wall1 - wall0), 3)
+
+
+def bench_idle(cfg):
+    cpu, rtf = all_in_one_run(cfg['idle_s'])
+    _, unpaced = all_in_one_run(cfg['idle_s'], '-p', 'real_time_factor:=0.0')
+    return {'idle_all_in_one_cpu': cpu, 'idle_all_in_one_rtf': rtf, 'all_in_one_unpaced_rtf': unpaced}
+
+
 # ---- bags ----------------------------------------------------------------------------------
 def bench_bag_section(cfg):
     try:
@@ -588,6 +633,9 @@ def _rows():
                                                                'realtime_overload_skipped_states')),
         ('  recorder lost messages', 'realtime_overload_recorder_lost_messages'),
         ('paced lockstep, factor reached (asked 1.0)', 'paced_rtf'),
+        ('idle all_in_one (paced at 1), cores of CPU', 'idle_all_in_one_cpu'),
+        ('  factor reached', 'idle_all_in_one_rtf'),
+        ('all_in_one real_time_factor 0, factor reached', 'all_in_one_unpaced_rtf'),
         ('recorder, msgs/s', 'recorder_msgs_per_s'),
         ('raw MCAP writer, msgs/s', 'raw_mcap_msgs_per_s'),
         ('analysis read, msgs/s', 'analyze_msgs_per_s'),
@@ -651,7 +699,8 @@ def main(argv=None):
     results = {'quick': opts.quick, 'machine': machine(), 'realtime_sim_params': opts.sim_param,
                'started': time.strftime('%Y-%m-%dT%H:%M:%S%z')}
     runners = {'bare': bench_bare, 'inproc': bench_inproc, 'floor': bench_floor_section,
-               'multiproc': bench_multiproc, 'realtime': bench_realtime, 'bag': bench_bag_section,
+               'multiproc': bench_multiproc, 'realtime': bench_realtime, 'idle': bench_idle,
+               'bag': bench_bag_section,
                'study': bench_study_section, 'demo': bench_demo_section}
     t_start = time.monotonic()
     for name in sections:

@@ -295,6 +295,13 @@
   replace: "R = quaternion.to_matrix(quaternion.normalize(quaternion.from_xyzw((o.y, o.x, o.z, o.w))))"
   tests: [tests/test_boundaries.py::test_sim_reset_by_pose_puts_the_end_effector_at_that_pose]
 
+- id: sim-lockstep-never-paced
+  what: lockstep ignores real_time_factor (never sleeps; a live all_in_one runs as fast as it goes)
+  file: src/vsd_sim/vsd_sim/stepping.py
+  find: "self.pacer.wait(sim.physics.timestep)"
+  replace: "None"
+  tests: [tests/test_realtime.py::test_lockstep_sleeps_only_when_paced]
+
 # ---- quaternions and frames (vsd_core) --------------------------------------------------------
 - id: core-from-xyzw-xy-swap
   what: geometry_msgs (x, y, z, w) read with x and y swapped (one pose and the analysis' columns)

@@ -7,7 +7,8 @@
 - Paced lockstep: the same joint_states bits as plain lockstep, a wall duration matching its
   real_time_factor, and it slows down (every state still answered) when the machine cannot
   keep the factor.
-- An idle all_in_one is paced at real time by default and leaves most of a core idle.
+- An idle all_in_one is paced at real time by default (never ahead of the wall clock);
+  paced lockstep sleeps between steps, unpaced lockstep never does.
 
 The tests assert what holds on a slow (3x) or busy 2-core machine; speed figures are the
 benchmark's (bench/bench.py), not asserted here.
@@ -25,7 +26,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from vsd_msgs.msg import ControllerStatus, SimStatus
 
-from harness import busy_loops
+from harness import busy_loops, scaled, spin_until
 from vsd_bringup.system import System
 from vsd_core.kinematics import ArmModel
 
@@ -65,11 +66,12 @@ class Trace:
         sim.on_step = lambda now_ns, tau: self.steps.append((now_ns, np.array(tau, dtype=float).tobytes()))
 
     def replay(self, max_age_ns):
-        """Check the rule from the trace alone: a step applied a command the sim held, at most
-        max_age old, or a fallback torque (no held command). Returns (ages in periods of the
-        applied commands, fallback steps after the first applied command)."""
+        """Check the rules from the trace alone: a step applied a command the sim held, at most
+        max_age old, or a fallback torque (no held command); and never an older command after
+        a newer one (zero-order hold of the newest: no backlog worked through). Returns (ages
+        in periods of the applied commands, fallback steps after the first applied command)."""
         stamp_of = {tau: stamp for stamp, tau in self.held}
-        ages, fallbacks, started = [], 0, False
+        ages, fallbacks, started, newest = [], 0, False, -1
         for now_ns, tau in self.steps:
             stamp = stamp_of.get(tau)
             if stamp is None:
@@ -78,16 +80,19 @@ class Trace:
             started = True
             age = now_ns - stamp
             assert 0 <= age <= max_age_ns, f'step at {now_ns} ns applied a command {age / 1e6} ms old'
+            assert stamp >= newest, f'step at {now_ns} ns applied the command of {stamp} ns after that of {newest} ns'
+            newest = stamp
             ages.append(age / DT_NS)
         return np.array(ages), fallbacks
 
 
 def test_overload_keeps_the_command_age_bounded_and_says_so(context, capfd):
     """Busy loops on every core beside the real-time system (sim thread, controller, goal in
-    one process): the sim never applies a command older than max_command_age, there is no
-    backlog (the typical command is at most 2 periods old), sim/status and the log report what
-    happened, and the Fig. 2 move still converges or the arm is braked, never driven by old
-    commands."""
+    one process): the sim never applies a command older than max_command_age, nor an older
+    command after a newer one (no backlog), sim/status and the log report what happened, and
+    the Fig. 2 move still converges or the arm is braked, never driven by old commands. How
+    old the typical command is depends on the machine: the bench's
+    realtime_overload_command_age_us (target p50 <= 2 periods)."""
     system = System(param_files=FIG2, context=context,
                     overrides={'sim': [Parameter('mode', value='realtime'),
                                        Parameter('status_period', value=0.5)],
@@ -98,8 +103,8 @@ def test_overload_keeps_the_command_age_bounded_and_says_so(context, capfd):
     max_age_ns = sim.command_age.max_age_ns
     try:
         with busy_loops(40.0):
-            system.run_until(4.0, timeout=60.0)
-        assert system.spin_until(lambda: len(got['sim/status']) >= 4 and got['controller/status'], 10.0)
+            system.run_until(4.0, timeout=scaled(60.0))
+        assert system.spin_until(lambda: len(got['sim/status']) >= 4 and got['controller/status'], scaled(10.0))
     finally:
         x, _ = ArmModel().forward(sim.physics.q)
         qdot = sim.physics.qdot
@@ -108,7 +113,6 @@ def test_overload_keeps_the_command_age_bounded_and_says_so(context, capfd):
     c = sim.command_age
     assert len(ages) > 1000, 'too few steps with a command to judge'
     assert fallbacks == c.expired_steps          # the sim's own count is the truth
-    assert np.median(ages) <= 2.0, f'a backlog: median command age {np.median(ages)} periods'
     for s in got['sim/status']:
         assert s.command_age_max <= s.max_command_age + 1e-12 and s.max_command_age == 0.005
         assert s.command_age_max >= s.command_age_p99 >= s.command_age_p50 >= 0.0
@@ -129,8 +133,9 @@ def test_overload_keeps_the_command_age_bounded_and_says_so(context, capfd):
 
 def test_multiprocess_realtime_reaches_the_goal(context, executor, spin, processes):
     """The issue's run: sim (realtime), controller and goal node as three processes, then
-    `send_goal ... --wait --timeout 30` exits 0; the sim's status shows commands at most a
-    few periods old, the controller's its compute time."""
+    `send_goal ... --wait` exits 0; the sim's status shows no command older than
+    max_command_age applied, the controller's its compute time (the typical age: the bench's
+    realtime_command_age_us, target p50 <= 2 periods)."""
     ros = ['--ros-args', '--params-file', PRODUCTION]
     procs = [processes('vsd_sim', 'sim_node', *ros, '-p', 'mode:=realtime', *START),
              processes('vsd_controller', 'controller_node', *ros),
@@ -144,8 +149,8 @@ def test_multiprocess_realtime_reaches_the_goal(context, executor, spin, process
         assert spin(executor, lambda: status['sim/status'] and status['controller/status'], 30.0), 'no status'
         goal = subprocess.run([os.path.join(REPO, 'ros2_ws', 'install', 'vsd_controller', 'lib', 'vsd_controller',
                                             'send_goal'), '0.35', '-0.31', '0.3', '--zxy', '90', '25', '0',
-                               '--wait', '--timeout', '30'],
-                              capture_output=True, text=True, timeout=60, env=os.environ.copy())
+                               '--wait', '--timeout', f'{scaled(30):g}'],
+                              capture_output=True, text=True, timeout=scaled(60), env=os.environ.copy())
         assert goal.returncode == 0, goal.stdout + goal.stderr
         n = len(status['sim/status'])
         assert spin(executor, lambda: len(status['sim/status']) >= n + 2, 10.0)
@@ -153,7 +158,7 @@ def test_multiprocess_realtime_reaches_the_goal(context, executor, spin, process
         codes = [p.stop() for p in procs]
     sim = status['sim/status'][n:]
     assert all(s.mode == 'realtime' and s.command_age_max <= s.max_command_age + 1e-12 for s in sim)
-    assert np.median([s.command_age_p50 for s in sim]) <= 2e-3
+    assert all(s.command_age_max >= s.command_age_p99 >= s.command_age_p50 >= 0.0 for s in sim)
     ctl = status['controller/status'][-1]
     assert ctl.states_answered > 100 and ctl.compute_time_p50 > 0.0 and not ctl.stale
     for p, code in zip(procs, codes):
@@ -179,9 +184,9 @@ def _lockstep(context, t_end, rtf):
     node.create_subscription(SimStatus, 'sim/status', status.append, 10)
     system.add_node(node)
     try:
-        system.run_until(t_end, timeout=120.0)
+        system.run_until(t_end, timeout=scaled(120.0))
         steps = system.sim.stats['steps']
-        assert system.spin_until(lambda: len(states) >= steps + 1 and status, 10.0)
+        assert system.spin_until(lambda: len(states) >= steps + 1 and status, scaled(10.0))
         assert system.sim.stats['command_timeouts'] == 0
     finally:
         system.close()
@@ -227,57 +232,72 @@ def test_paced_lockstep_slows_down_when_the_factor_is_out_of_reach(context):
     assert all(s.real_time_factor < 100.0 for s in status)
 
 
-def _cpu_seconds(pid):
-    """User + system CPU time of process `pid` (Linux /proc), s."""
-    with open(f'/proc/{pid}/stat') as f:
-        fields = f.read().rsplit(')', 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
-
-
-@pytest.mark.skipif(not os.path.exists('/proc/self/stat'), reason='needs Linux /proc')
-def test_idle_all_in_one_runs_live_and_leaves_the_cpu_idle(executor, spin, context):
-    """all_in_one without a goal: paced at real time by default (sim time advances with the
-    wall clock, not 5x faster) and using well under a core (an unpaced lockstep uses all of
-    one for ever); `-p real_time_factor:=0` still gives as fast as possible."""
-    node = rclpy.create_node('idle_watch', context=context)
+def _all_in_one(executor, context, *args):
+    """all_in_one (production YAML, `args` after it) as a process until 3 sim/status windows
+    with steps have come: (the windows, the process's output after SIGINT, its exit code)."""
+    node = rclpy.create_node('all_in_one_watch', context=context)
     status = []
     node.create_subscription(SimStatus, 'sim/status', status.append, 10)
     executor.add_node(node)
     exe = os.path.join(REPO, 'ros2_ws', 'install', 'vsd_bringup', 'lib', 'vsd_bringup', 'all_in_one')
-    proc = subprocess.Popen([exe, '--ros-args', '--params-file', PRODUCTION], stdout=subprocess.PIPE,
+    proc = subprocess.Popen([exe, '--ros-args', '--params-file', PRODUCTION, *args], stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True, env=os.environ.copy())
     try:
-        assert spin(executor, lambda: len(status) >= 2 and status[-1].steps > 0, 30.0), 'no sim/status'
-        cpu0, wall0, sim0 = _cpu_seconds(proc.pid), time.monotonic(), status[-1].sim_time
-        n = len(status)
-        spin(executor, lambda: False, 4.0)
-        cpu = (_cpu_seconds(proc.pid) - cpu0) / (time.monotonic() - wall0)
-        windows = status[n:]
+        assert spin_until(executor, lambda: sum(s.steps > 0 for s in status) >= 3, 30.0), 'no sim/status'
     finally:
         proc.send_signal(signal.SIGINT)
-        out, _ = proc.communicate(timeout=15)
-    assert proc.returncode == 0, out
-    assert windows and all(s.real_time_factor_target == 1.0 for s in windows)
-    rtf = [s.real_time_factor for s in windows]
-    # Live: never ahead of the wall clock (unpaced it ran ~5 x); behind only on a busy machine.
-    assert all(f <= 1.1 for f in rtf) and max(rtf) >= 0.9, rtf
-    assert windows[-1].sim_time - sim0 < 6.0
-    assert cpu < 0.75, f'an idle all_in_one used {cpu:.2f} of a core'
+        out, _ = proc.communicate(timeout=scaled(15))
+    return [s for s in status if s.steps > 0], out, proc.returncode
+
+
+def test_idle_all_in_one_runs_live_at_real_time(executor, context):
+    """all_in_one without a goal: paced at real time by default, so sim time never runs ahead
+    of the wall clock (unpaced it ran ~5 x; a slow machine may stay behind). How much of a
+    core it leaves idle is the bench's idle_all_in_one_cpu (target <= 0.75 of a core)."""
+    windows, out, code = _all_in_one(executor, context)
+    assert code == 0, out
+    assert all(s.real_time_factor_target == 1.0 for s in windows)
+    # A status window (1 s of wall time) may hold the pacer's catch-up after a stall: at most
+    # 100 ms of wall time made up at full speed, so 1 + 0.1 bounds a window of >= 1 s.
+    assert all(s.real_time_factor <= 1.1 for s in windows), [s.real_time_factor for s in windows]
     assert 'paced at 1 x real time' in out
 
 
-def test_all_in_one_real_time_factor_zero_is_as_fast_as_possible(executor, spin, context):
-    node = rclpy.create_node('fast_watch', context=context)
-    status = []
-    node.create_subscription(SimStatus, 'sim/status', status.append, 10)
-    executor.add_node(node)
-    exe = os.path.join(REPO, 'ros2_ws', 'install', 'vsd_bringup', 'lib', 'vsd_bringup', 'all_in_one')
-    proc = subprocess.Popen([exe, '--ros-args', '--params-file', PRODUCTION, '-p', 'real_time_factor:=0.0'],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=os.environ.copy())
+def test_all_in_one_real_time_factor_zero_is_as_fast_as_possible(executor, context):
+    """`-p real_time_factor:=0`: the status asks for no factor and the log says so; that the
+    loop then does not sleep is test_lockstep_sleeps_only_when_paced below, the factor it
+    reaches the bench's lockstep_inproc_rtf."""
+    windows, out, code = _all_in_one(executor, context, '-p', 'real_time_factor:=0.0')
+    assert code == 0, out
+    assert all(s.real_time_factor_target == 0.0 for s in windows) and 'as fast as it goes' in out
+
+
+@pytest.mark.parametrize('rtf', [1.0, 0.0])
+def test_lockstep_sleeps_only_when_paced(context, rtf):
+    """The Fig. 2 run in one process: paced (real_time_factor 1) the sim sleeps between steps,
+    >= the pacer's min_sleep (5 ms) each time, and 0.5 s of sim time takes at least ~0.5 s of
+    wall time; as fast as possible (0) it never sleeps. Any machine that runs lockstep faster
+    than real time (this one ~6 x, a 3 x slower one ~2 x) gets ahead, so the paced run sleeps."""
+    system = System(param_files=FIG2, context=context,
+                    overrides={'sim': [Parameter('real_time_factor', value=rtf)]})
     try:
-        assert spin(executor, lambda: len(status) >= 3, 30.0), 'no sim/status'
+        system.run_until(0.05, timeout=scaled(60.0))
+        pacer = system.sim.stepping.pacer
+        slept, wait = [], pacer.wait
+
+        def traced_wait(dt):
+            slept.append(wait(dt))
+            return slept[-1]
+        pacer.wait = traced_wait
+        t0, s0 = time.perf_counter(), system.sim_time
+        system.run_until(s0 + 0.5, timeout=scaled(60.0))
+        wall, sim_s = time.perf_counter() - t0, system.sim_time - s0
     finally:
-        proc.send_signal(signal.SIGINT)
-        out, _ = proc.communicate(timeout=15)
-    assert status[-1].real_time_factor_target == 0.0 and 'as fast as it goes' in out
-    assert status[-1].real_time_factor > 1.1, status[-1].real_time_factor
+        system.close()
+    assert len(slept) >= 500                     # one pacer wait per step
+    naps = [t for t in slept if t > 0.0]
+    if rtf == 0.0:
+        assert not naps
+    else:
+        assert naps and min(naps) >= pacer.min_sleep
+        assert wall >= sim_s - pacer.min_sleep, (wall, sim_s)   # a step is at most min_sleep early
