@@ -6,6 +6,7 @@ PYTEST_ARGS ?=
 DEMO_ARGS ?=
 JOBS ?=
 QUICK ?=
+SLOW ?=
 STUDIES ?= fig2 fig2_start fig2_recommended
 STUDY_ARGS ?=
 MUTANTS_ARGS ?=
@@ -18,9 +19,10 @@ setup:
 demo: setup
 	@scripts/with-env.sh vsd-run-inner vsd_bringup demo $(if $(JOBS),--jobs $(JOBS)) $(DEMO_ARGS)
 
-## make test: every test (core, nodes, bags, integration)
+## make test: every test (core, nodes, bags, integration); make test SLOW=3: as on a machine 3x
+## slower (2 busy loops per core beside the tests, stopped when they end: docs/TESTING.md)
 test: setup
-	@scripts/with-env.sh python -m pytest $(PYTEST_ARGS)
+	@$(if $(SLOW),scripts/slow.sh $(SLOW)) scripts/with-env.sh python -m pytest $(PYTEST_ARGS)
 
 ## make bench: the benchmarks (bench/README.md); make bench QUICK=1: a short smoke (< 2 min)
 bench: setup
