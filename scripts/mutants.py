@@ -146,9 +146,20 @@ def make_scratch(dest):
     (dest / '.venv').symlink_to(ROOT / '.venv')
 
 
+_slowness = []
+
+
 def child_env():
     env = {k: v for k, v in os.environ.items() if k not in WORKSPACE_ENV}
     env['PYTHONDONTWRITEBYTECODE'] = '1'   # no stale bytecode of a mutant can outlive it
+    if 'VSD_TEST_SLOWNESS' not in env:
+        # The machine timed once (unmutated), not in every pytest run (~1 s each): the
+        # tests' deadlines scale by it (tests/harness.py).
+        if not _slowness:
+            sys.path.insert(0, str(ROOT / 'tests'))
+            import harness
+            _slowness.append(f'{harness.measure_slowness()[0]:.3f}')
+        env['VSD_TEST_SLOWNESS'] = _slowness[0]
     return env
 
 

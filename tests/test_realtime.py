@@ -266,22 +266,23 @@ def test_idle_all_in_one_runs_live_at_real_time(executor, context):
 def test_all_in_one_real_time_factor_zero_is_as_fast_as_possible(executor, context):
     """`-p real_time_factor:=0`: the status asks for no factor and the log says so; that the
     loop then does not sleep is test_lockstep_sleeps_only_when_paced below, the factor it
-    reaches the bench's lockstep_inproc_rtf."""
+    reaches the bench's all_in_one_unpaced_rtf."""
     windows, out, code = _all_in_one(executor, context, '-p', 'real_time_factor:=0.0')
     assert code == 0, out
     assert all(s.real_time_factor_target == 0.0 for s in windows) and 'as fast as it goes' in out
 
 
-@pytest.mark.parametrize('rtf', [1.0, 0.0])
+@pytest.mark.parametrize('rtf', [0.1, 0.0])
 def test_lockstep_sleeps_only_when_paced(context, rtf):
-    """The Fig. 2 run in one process: paced (real_time_factor 1) the sim sleeps between steps,
-    >= the pacer's min_sleep (5 ms) each time, and 0.5 s of sim time takes at least ~0.5 s of
-    wall time; as fast as possible (0) it never sleeps. Any machine that runs lockstep faster
-    than real time (this one ~6 x, a 3 x slower one ~2 x) gets ahead, so the paced run sleeps."""
+    """The Fig. 2 run in one process: paced (real_time_factor 0.1) the sim sleeps between
+    steps, >= the pacer's min_sleep (5 ms) each time, and 0.05 s of sim time takes at least
+    ~0.4 s of wall time; as fast as possible (0) it never sleeps. At 0.1 x real time the loop
+    needs 100 steps/s: a machine 50 x slower than this one (~6 k steps/s) still gets ahead of
+    the schedule, so the paced run sleeps (at 1 x, one 12 x slower under load did not)."""
     system = System(param_files=FIG2, context=context,
                     overrides={'sim': [Parameter('real_time_factor', value=rtf)]})
     try:
-        system.run_until(0.05, timeout=scaled(60.0))
+        system.run_until(0.005, timeout=scaled(60.0))
         pacer = system.sim.stepping.pacer
         slept, wait = [], pacer.wait
 
@@ -290,14 +291,16 @@ def test_lockstep_sleeps_only_when_paced(context, rtf):
             return slept[-1]
         pacer.wait = traced_wait
         t0, s0 = time.perf_counter(), system.sim_time
-        system.run_until(s0 + 0.5, timeout=scaled(60.0))
+        system.run_until(s0 + 0.05, timeout=scaled(60.0))
         wall, sim_s = time.perf_counter() - t0, system.sim_time - s0
     finally:
         system.close()
-    assert len(slept) >= 500                     # one pacer wait per step
+    assert len(slept) >= 50                      # one pacer wait per step
     naps = [t for t in slept if t > 0.0]
     if rtf == 0.0:
         assert not naps
     else:
         assert naps and min(naps) >= pacer.min_sleep
-        assert wall >= sim_s - pacer.min_sleep, (wall, sim_s)   # a step is at most min_sleep early
+        # A step is at most min_sleep early; behind at the start (a stall), it may catch up
+        # at most max_lag.
+        assert wall >= sim_s / rtf - pacer.max_lag - pacer.min_sleep, (wall, sim_s)
