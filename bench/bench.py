@@ -279,10 +279,24 @@ def _rate(windows):
     return (b.steps - a.steps) / (t1 - t0), (b.sim_time - a.sim_time) / (t1 - t0)
 
 
-def lockstep_multiproc(seconds, with_goal):
-    tmp = tempfile.mkdtemp(prefix='vsd_bench_mp_')
+@contextlib.contextmanager
+def processes_watched(prefix):
+    """(Processes in a temp dir, StatusWatch); a RuntimeError gets the processes' logs, and
+    the watch, the processes and the temp dir go on exit."""
+    tmp = tempfile.mkdtemp(prefix=prefix)
     procs, watch = Processes(tmp), StatusWatch()
     try:
+        yield procs, watch
+    except RuntimeError as e:
+        raise RuntimeError(f'{e}\n{procs.logs()}') from None
+    finally:
+        watch.close()
+        procs.stop()
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def lockstep_multiproc(seconds, with_goal):
+    with processes_watched('vsd_bench_mp_') as (procs, watch):
         if with_goal:      # the Fig. 2 scenario, as the demo runs it
             ros = ['--ros-args', '--params-file', VSD, '--params-file', FIG2]
             procs.start('vsd_sim', 'sim_node', *ros)
@@ -294,12 +308,6 @@ def lockstep_multiproc(seconds, with_goal):
             procs.start('vsd_controller', 'controller_node', *ros)
         windows = watch.stepping_windows(max(2, round(seconds)), 60.0)
         steps_per_s, rtf = _rate(windows)
-    except RuntimeError as e:
-        raise RuntimeError(f'{e}\n{procs.logs()}') from None
-    finally:
-        watch.close()
-        procs.stop()
-        shutil.rmtree(tmp, ignore_errors=True)
     return round(steps_per_s), round(rtf, 2)
 
 
@@ -472,21 +480,13 @@ def _cpu_seconds(pid):
 def all_in_one_run(seconds, *args):
     """all_in_one (production YAML, no goal, `args`) as a process for `seconds` once it steps:
     (cores' worth of CPU it used, sim time / wall time), from the sim's ~/status."""
-    tmp = tempfile.mkdtemp(prefix='vsd_bench_idle_')
-    procs, watch = Processes(tmp), StatusWatch()
-    try:
+    with processes_watched('vsd_bench_idle_') as (procs, watch):
         proc = procs.start('vsd_bringup', 'all_in_one', '--ros-args', '--params-file', VSD, *args)
         windows = watch.stepping_windows(1, 60.0)
         cpu0, wall0, sim0 = _cpu_seconds(proc.popen.pid), time.monotonic(), windows[-1][1].sim_time
         n = len(watch.status)
         watch.spin_until(lambda: time.monotonic() - wall0 >= seconds and len(watch.status) > n, seconds + 10.0)
         cpu1, (wall1, last) = _cpu_seconds(proc.popen.pid), watch.status[-1]
-    except RuntimeError as e:
-        raise RuntimeError(f'{e}\n{procs.logs()}') from None
-    finally:
-        watch.close()
-        procs.stop()
-        shutil.rmtree(tmp, ignore_errors=True)
     wall = time.monotonic() - wall0
     return round((cpu1 - cpu0) / wall, 3), round((last.sim_time - sim0) / (wall1 - wall0), 3)
 
