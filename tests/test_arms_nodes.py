@@ -47,7 +47,7 @@ def test_panda_reaches_the_rule_goal_over_real_topics(processes, collector, exec
     states = col.msgs['controller/state']
     assert spin(executor, lambda: len(states) > 100, 60.0), sim.output + ctl.output + goal.output
     p = subprocess.Popen([SEND_GOAL, *(f'{v:.9f}' for v in x), '--quat', *(f'{v:.12f}' for v in xyzw),
-                          '--wait', '--timeout', '120'],
+                          '--wait', '--timeout', f'{scaled(120):g}'],
                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=os.environ.copy())
     deadline = time.monotonic() + scaled(150.0)
     while p.poll() is None:

@@ -239,7 +239,7 @@ def test_a_crashed_run_is_reported_as_failed_and_the_others_stopped(tmp_path, mo
     t0 = time.monotonic()
     with pytest.raises(parallel.RunFailed, match=r'fig2-quaternion: its process ended \(killed by signal 9\)'):
         parallel.run_all(plan, tmp_path, default_config_dir(), jobs=1, figures=False, stream=io.StringIO())
-    assert time.monotonic() - t0 < 120.0
+    assert time.monotonic() - t0 < scaled(120.0)
 
 
 def test_the_board_shows_every_run_on_a_line_of_its_own():
@@ -288,7 +288,7 @@ def test_a_stuck_run_stops_at_its_deadline_and_names_the_cause(context):
         t0 = time.monotonic()
         with pytest.raises(TimeoutError, match=r'sim time stuck at t = 0\.200 s for 1 s wall; sim: 200 steps'):
             system.run_until(1.0, timeout=scaled(60.0), stall_timeout=1.0)
-        assert time.monotonic() - t0 < 10.0
+        assert time.monotonic() - t0 < scaled(10.0)
     finally:
         system.close()
 

@@ -151,7 +151,7 @@ def test_other_processes_coming_and_going_leave_no_hole(processes, tmp_path):
     for goal in (['0.35', '-0.31', '0.3', '--zxy', '90', '25', '0'], ['0.25', '-0.31', '0.1', '--zxy', '90', '-30', '0']):
         sub = subprocess.Popen([sys.executable, '-c', SECOND_SUBSCRIBER, '1.5'], env=env,
                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        r = subprocess.run([send_goal, *goal, '--wait', '--timeout', '60'], capture_output=True,
+        r = subprocess.run([send_goal, *goal, '--wait', '--timeout', f'{scaled(60):g}'], capture_output=True,
                            text=True, timeout=scaled(90), env=env)
         assert r.returncode == 0, r.stdout + r.stderr
         sub.wait(timeout=scaled(30))

@@ -140,7 +140,7 @@ def test_multiprocess_send_goal_converges(context, executor, spin):
         executor.add_node(col.node)
         assert spin(executor, lambda: len(col.msgs['joint_states']) > 10, 30.0), 'no joint_states'
         goal = subprocess.run([os.path.join(INSTALL, 'vsd_controller', 'lib', 'vsd_controller', 'send_goal'),
-                               '0.35', '-0.31', '0.3', '--zxy', '90', '25', '0', '--wait', '--timeout', '120'],
+                               '0.35', '-0.31', '0.3', '--zxy', '90', '25', '0', '--wait', '--timeout', f'{scaled(120):g}'],
                               capture_output=True, text=True, timeout=scaled(150), env=os.environ.copy())
         assert goal.returncode == 0, goal.stdout + goal.stderr
         assert 'reached' in goal.stdout + goal.stderr

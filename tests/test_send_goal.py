@@ -42,7 +42,7 @@ def send_goal(spin, *args, timeout=60.0):
 def system(context):
     """The Fig. 2 node set, run until its first set-point is reached."""
     s = System(param_files=FIG2, context=context)
-    assert s.spin_until(lambda: s.goal._status.status == GoalStatus.STATUS_REACHED, 60.0)
+    assert s.spin_until(lambda: s.goal._status.status == GoalStatus.STATUS_REACHED, scaled(60.0))
     yield s
     s.close()
 
@@ -52,7 +52,7 @@ def _spin(system):
 
 
 def test_reached(system):
-    code, out = send_goal(_spin(system), *START, '--wait', '--timeout', '60')
+    code, out = send_goal(_spin(system), *START, '--wait', '--timeout', f'{scaled(60):g}')
     assert code == 0, out
     assert 'goal 2 reached' in out, out
     assert system.goal._goal_id == 2
@@ -60,7 +60,7 @@ def test_reached(system):
 
 def test_rejected_while_paused_after_an_earlier_goal_was_reached(system):
     system.sim.set_paused(True)
-    code, out = send_goal(_spin(system), '2.0', '0', '0', '--zxy', '0', '0', '0', '--wait', '--timeout', '10')
+    code, out = send_goal(_spin(system), '2.0', '0', '0', '--zxy', '0', '0', '0', '--wait', '--timeout', f'{scaled(10):g}')
     assert code == 1, out
     assert 'goal rejected' in out and 'outside the reach' in out and 'the reach is 0.755 m' in out, out
     assert 'reached' not in out.replace('the reach', ''), out
@@ -89,7 +89,7 @@ def test_replaced_by_another_goal_before_it_was_reached(system, context):
             msg.pose.orientation.w = 1.0
             pub.publish(msg)
             sent.append(msg)
-    code, out = send_goal(spin, *START, '--wait', '--timeout', '20')
+    code, out = send_goal(spin, *START, '--wait', '--timeout', f'{scaled(20):g}')
     assert code == 3, out
     assert 'replaced by set-point 3' in out, out
 
@@ -109,7 +109,7 @@ def test_never_acknowledged_by_a_goal_node_that_does_not_answer(context, executo
         k[0] += 1
         if k[0] % 10 == 0:
             status_pub.publish(GoalStatus(status=GoalStatus.STATUS_REACHED, goal_id=7 + k[0]))
-    code, out = send_goal(spin, *TARGET, '--wait', '--timeout', '20', '--ack-timeout', '2')
+    code, out = send_goal(spin, *TARGET, '--wait', '--timeout', f'{scaled(20):g}', '--ack-timeout', '2')
     assert got, 'the goal was not even delivered'
     assert code == 4, out
     assert 'never acknowledged' in out and 'reached' not in out, out
@@ -119,7 +119,7 @@ def test_without_wait_exit_0_means_the_goal_node_accepted_it(system):
     """Without --wait: 0 once the goal is accepted (the goal node has it as its set-point, while
     the paused arm has not moved), not merely once it was published."""
     system.sim.set_paused(True)
-    code, out = send_goal(_spin(system), *START, '--timeout', '20')
+    code, out = send_goal(_spin(system), *START, '--timeout', f'{scaled(20):g}')
     assert code == 0, out
     assert 'goal accepted as set-point 2' in out, out
     assert system.goal._goal_id == 2
@@ -135,7 +135,7 @@ def test_without_wait_a_goal_nobody_acknowledges_is_exit_4(context, executor):
     node.create_publisher(GoalStatus, '~/status', 10)
     executor.add_node(node)
     code, out = send_goal(lambda: executor.spin_once(timeout_sec=0.01), *TARGET,
-                          '--timeout', '20', '--ack-timeout', '2')
+                          '--timeout', f'{scaled(20):g}', '--ack-timeout', '2')
     assert code == 4, out
     assert 'never acknowledged' in out, out
 
@@ -150,7 +150,7 @@ def test_position_only_goal_keeps_the_current_orientation(system):
     import numpy as np
     from vsd_core import quaternion
     xi_before = system.goal._xi_d.copy()
-    code, out = send_goal(_spin(system), '0.3', '-0.3', '0.25', '--wait', '--timeout', '60')
+    code, out = send_goal(_spin(system), '0.3', '-0.3', '0.25', '--wait', '--timeout', f'{scaled(60):g}')
     assert code == 0, out
     sp = system.goal._setpoint.pose
     assert np.allclose([sp.position.x, sp.position.y, sp.position.z], [0.3, -0.3, 0.25])

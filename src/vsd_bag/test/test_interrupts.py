@@ -182,7 +182,7 @@ def test_a_stop_that_hangs_past_its_deadline_ends_with_the_stacks():
     t0 = time.monotonic()
     out = subprocess.run([sys.executable, '-c', hang], capture_output=True, text=True, timeout=scaled(30))
     assert out.returncode == 128 + signal.SIGINT, out
-    assert time.monotonic() - t0 < 20.0
+    assert time.monotonic() - t0 < scaled(20.0)
     assert 'forced stop: still stopping 0.5 s after signal 2' in out.stderr, out.stderr
     assert 'stuck_in_close' in out.stderr and 'not forced' not in out.stdout
     in_time = hang.replace('    stuck_in_close()\n', '').replace('print("not forced")',

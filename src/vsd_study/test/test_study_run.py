@@ -148,7 +148,7 @@ def test_unreachable_address_and_invalid_file_are_clear_errors(tmp_path, capsys)
     assert cli.main(['run', str(good), '--address', '127.0.0.1:1', '-o', str(tmp_path / 'o')]) == 2
     err = capsys.readouterr().err
     assert 'study: error: --address 127.0.0.1:1: cannot reach a Ray head' in err, err
-    assert time.monotonic() - t0 < 30.0
+    assert time.monotonic() - t0 < scaled(30.0)
     bad = tmp_path / 'bad.yaml'
     bad.write_text(yaml.safe_dump({**KNOWN, 'parameters': {'zeta_o': {'range': [1.0, 0.5]}}}))
     assert cli.main(['run', str(bad), '-o', str(tmp_path / 'b')]) == 2
