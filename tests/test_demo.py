@@ -150,7 +150,7 @@ def test_ctrl_c_stops_the_demo_and_leaves_a_complete_bag(processes, tmp_path):
     while not stepping() and time.monotonic() < deadline and p.popen.poll() is None:
         time.sleep(0.1)
     assert stepping(), p.output                           # both runs are stepping
-    time.sleep(1.0)
+    time.sleep(scaled(1.0))
     assert p.kill(signal.SIGINT) == 130, p.output
     assert 'interrupted' in p.output and 'Traceback' not in p.output, p.output
     for name in names:

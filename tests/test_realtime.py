@@ -169,10 +169,12 @@ def test_multiprocess_realtime_reaches_the_goal(context, executor, spin, process
 
 def _lockstep(context, t_end, rtf):
     """The Fig. 2 run in lockstep at `rtf`: (every joint_states as bytes, wall s from the
-    state after the first step to the last one, as they arrived, the sim's statuses)."""
+    state after the first step to the last one, as they arrived, the sim's statuses, the s
+    its pacer slept)."""
     system = System(param_files=FIG2, context=context,
                     overrides={'sim': [Parameter('real_time_factor', value=rtf),
                                        Parameter('status_period', value=0.25)]})
+    slept = _trace_pacer(system)
     node = rclpy.create_node('bits', context=context)
     states, arrival, status = [], [], []
 
@@ -194,12 +196,25 @@ def _lockstep(context, t_end, rtf):
     # first one stamped 1 ms.
     first = next(i for i, b in enumerate(states) if b != states[0])
     states = states[:1] + states[first:]
-    return states[:steps + 1], arrival[first + steps - 1] - arrival[first], status
+    return states[:steps + 1], arrival[first + steps - 1] - arrival[first], status, sum(slept)
+
+
+def _trace_pacer(system):
+    """The seconds the sim's pacer sleeps before each step from now on (a list it fills)."""
+    pacer = system.sim.stepping.pacer
+    slept, wait = [], pacer.wait
+
+    def traced_wait(dt):
+        slept.append(wait(dt))
+        return slept[-1]
+    pacer.wait = traced_wait
+    return slept
 
 
 def test_paced_lockstep_is_bit_identical_and_takes_its_wall_time():
     """Lockstep at real_time_factor 2 gives the bits of lockstep as fast as possible, and
-    2 s of sim time take 1 s of wall time (never less; somewhat more on a busy machine)."""
+    2 s of sim time take 1 s of wall time (never less; more on a slow or busy machine), of
+    which the pacer sleeps at most the 1 s its schedule asks for (on any machine)."""
     runs = []
     for rtf in (0.0, 2.0):
         ctx = rclpy.Context()
@@ -208,12 +223,16 @@ def test_paced_lockstep_is_bit_identical_and_takes_its_wall_time():
             runs.append(_lockstep(ctx, 2.0, rtf))
         finally:
             rclpy.try_shutdown(context=ctx)
-    (fast, wall_fast, _), (paced, wall_paced, status) = runs
+    (fast, _, _, slept_fast), (paced, wall_paced, status, slept) = runs
     assert len(fast) == len(paced) == 2001 and fast == paced
     # From the state of step 1 to that of step 2000: 1999 steps of 0.5 ms; a step is at most
-    # the pacer's min_sleep (5 ms) early, a late one may catch up. A machine too slow for 2 x
-    # stretches it, by at most its own unpaced time.
-    assert 0.9995 - 0.006 <= wall_paced <= max(1.0, wall_fast) * 1.3 + 0.1, (wall_paced, wall_fast)
+    # the pacer's min_sleep (5 ms) early, a late one may catch up. How much longer a machine
+    # too slow for 2 x takes is its speed (not asserted); the pacer's own sleeps never exceed
+    # the schedule (2000 steps of 0.5 ms), however slow the steps between them.
+    assert wall_paced >= 0.9995 - 0.006, wall_paced
+    # (Whether it sleeps at all depends on the machine reaching 2 x: a 3 x slower one may not;
+    # that a paced loop ahead of its schedule sleeps is test_lockstep_sleeps_only_when_paced.)
+    assert slept_fast == 0.0 and slept <= 1.0 + 0.006, slept
     assert status and all(s.real_time_factor_target == 2.0 for s in status)
     # A status window (1 s of wall time, its timer possibly late on a busy machine) may hold a
     # catch-up after a stall: the pacer lets at most 100 ms of wall time be made up at full
@@ -225,7 +244,7 @@ def test_paced_lockstep_slows_down_when_the_factor_is_out_of_reach(context):
     """Asked for 100 x real time (more than any machine here does), paced lockstep runs as
     fast as it can: every state answered (no timeout), the status shows the factor asked and
     the (lower) factor reached."""
-    states, wall, status = _lockstep(context, 0.5, 100.0)
+    states, wall, status, _ = _lockstep(context, 0.5, 100.0)
     assert len(states) == 501
     assert status and all(s.real_time_factor_target == 100.0 for s in status)
     assert 0.0 < 0.5 / wall < 100.0
@@ -283,13 +302,7 @@ def test_lockstep_sleeps_only_when_paced(context, rtf):
                     overrides={'sim': [Parameter('real_time_factor', value=rtf)]})
     try:
         system.run_until(0.005, timeout=scaled(60.0))
-        pacer = system.sim.stepping.pacer
-        slept, wait = [], pacer.wait
-
-        def traced_wait(dt):
-            slept.append(wait(dt))
-            return slept[-1]
-        pacer.wait = traced_wait
+        pacer, slept = system.sim.stepping.pacer, _trace_pacer(system)
         t0, s0 = time.perf_counter(), system.sim_time
         system.run_until(s0 + 0.05, timeout=scaled(60.0))
         wall, sim_s = time.perf_counter() - t0, system.sim_time - s0

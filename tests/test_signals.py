@@ -91,7 +91,7 @@ def test_all_in_one_and_play_end_cleanly(n, processes, tmp_path):
     bag = write_step_bag(tmp_path / 'played')      # 6 s at 1 kHz, looped; a topic no node reads
     procs.append(processes('vsd_bag', 'play', str(bag), '--loop', '--topics', '/controller/state'))
     assert procs[0].wait_for('set-point 1', 60.0), procs[0].output
-    time.sleep(1.5)
+    time.sleep(scaled(1.5))
     assert procs[1].popen.poll() is None, procs[1].output
     _signal_all(procs, SEQUENCES[n], seed=10 + n)
     for p, (code, out) in zip(procs, _wait_all(procs)):
@@ -104,7 +104,7 @@ def test_demo_ends_cleanly_with_its_bag_complete(n, processes, tmp_path):
     p = processes('vsd_bringup', 'demo', '--only', 'fig2-quaternion', '--duration', '60',
                   '-o', str(tmp_path), '--no-figures')
     assert p.wait_for('t = ', 120.0), p.output
-    time.sleep(1.0)
+    time.sleep(scaled(1.0))
     _signal_all([p], SEQUENCES[n], seed=20 + n)
     [(code, out)] = _wait_all([p])
     _assert_clean(p, code, out, expected=130)     # interrupted: the job is not done
