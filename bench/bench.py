@@ -12,11 +12,14 @@ Prints a table and writes bench/latest.json. Sections, in this order:
              sim + controller + goal + recorder as processes: period jitter, missed cycles,
              real-time factor and command age from the sim's ~/status, the controller's compute
              time, messages missing from the bag; the same again with a busy loop on every core
-             (overload); paced lockstep at real_time_factor 1 in one process (the factor reached);
-             an idle paced all_in_one's CPU share. Each process's CPU time per 1 kHz callback
+             (overload); paced lockstep at real_time_factor 1 in one process (the factor reached).
+             Each process's CPU time per 1 kHz callback
              (bench/stepcost.py): step_cost_us {sim, controller, goal, recorder}
   slow       issue 21's machine 3x slower, emulated (two busy loops per core): lockstep as
              three processes, real time with the recorder
+  idle       all_in_one (production YAML, no goal) as a process: paced at real time by default,
+             the cores' worth of CPU it uses and the factor it reaches; with real_time_factor 0
+             the factor it reaches (figures the tests asserted until issue 22)
   bag        recorder and raw MCAP writer throughput, analysis read speed (bench/bench_bag.py)
   study      gain-study trials/s serially and on a local Ray with 2 workers, Ray's start-up time,
              the cost model of a 10^5-trial study (bench/bench_study.py)
@@ -66,15 +69,15 @@ import stepcost  # noqa: E402
 
 harness.INSTALL = str(ROOT / 'ros2_ws' / 'install')
 
-SECTIONS = ('bare', 'inproc', 'floor', 'multiproc', 'realtime', 'slow', 'bag', 'study', 'demo')
+SECTIONS = ('bare', 'inproc', 'floor', 'multiproc', 'realtime', 'idle', 'slow', 'bag', 'study', 'demo')
 # demo_plan: None = the whole of config/demo.yaml as `make demo` runs it; else (the first n runs
 # of it, each for duration s)
 FULL = dict(bare_steps=20_000, inproc_s=5.0, floor_rounds=3, floor_s=3.0, multiproc_s=8.0,
             realtime_s=60.0, overload_s=30.0, paced_s=10.0, recorder_msgs=50_000, raw_msgs=100_000,
-            analysis_msgs=1_000_000, study_trials=40, demo_plan=None)
+            analysis_msgs=1_000_000, study_trials=40, demo_plan=None, idle_s=10.0)
 QUICK = dict(bare_steps=3_000, inproc_s=1.5, floor_rounds=2, floor_s=1.0, multiproc_s=3.0,
              realtime_s=6.0, overload_s=4.0, paced_s=2.0, recorder_msgs=5_000, raw_msgs=20_000,
-             analysis_msgs=100_000, study_trials=8,
+             analysis_msgs=100_000, study_trials=8, idle_s=3.0,
              demo_plan=(2, 1.0))
 TARGETS = {   # issue 7; a figure without a target is informative
     'lockstep_inproc_rtf': ('>=', 15.0),   # issue 21 (issue 7: 10)
@@ -98,11 +101,16 @@ TARGETS = {   # issue 7; a figure without a target is informative
     'realtime_late_commands_pct': ('<=', 1.0),
     'realtime_skipped_states_pct': ('<=', 1.0),
     'realtime_overload_late_commands_pct': ('<=', 5.0),
-    'paced_all_in_one_cores': ('<=', 0.15),
     # issue 21 deliverable 4: the machine emulated 3x slower
     'slow_lockstep_3proc_rtf': ('>=', 1.0),
     'slow_realtime_command_age_us.p99': ('<=', 3000.0),
     'slow_realtime_late_commands_pct': ('<=', 5.0),
+    # issue 22: the figures tests/test_realtime.py asserted, now targets here
+    'realtime_command_age_us.p50': ('<=', 2000.0),
+    'realtime_overload_command_age_us.p50': ('<=', 2000.0),
+    'idle_all_in_one_cpu': ('<=', 0.15),   # issue 21 (the test of issue 11: < 0.75)
+    'idle_all_in_one_rtf': ('~', 1.0),
+    'all_in_one_unpaced_rtf': ('>=', 1.1),
 }
 
 
@@ -324,6 +332,22 @@ def _rate(windows):
     return (b.steps - a.steps) / (t1 - t0), (b.sim_time - a.sim_time) / (t1 - t0)
 
 
+@contextlib.contextmanager
+def processes_watched(prefix):
+    """(Processes in a temp dir, StatusWatch); a RuntimeError gets the processes' logs, and
+    the watch, the processes and the temp dir go on exit."""
+    tmp = tempfile.mkdtemp(prefix=prefix)
+    procs, watch = Processes(tmp), StatusWatch()
+    try:
+        yield procs, watch
+    except RuntimeError as e:
+        raise RuntimeError(f'{e}\n{procs.logs()}') from None
+    finally:
+        watch.close()
+        procs.stop()
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
 def lockstep_multiproc(seconds, with_goal, busy=None):
     """(steps/s, RTF, step cost) of lockstep as two processes (three `with_goal`); `busy`: a
     context of busy loops around it (the slow-machine emulation)."""
@@ -515,38 +539,9 @@ def bench_realtime(cfg):
     out.update({f'realtime_overload_{k}': v for k, v in overload.items()})
     out['paced_rtf'] = paced_lockstep(cfg['paced_s'], 1.0)
     out['paced_rtf_asked'] = 1.0
-    out['paced_all_in_one_cores'] = paced_all_in_one_cores(cfg['paced_s'])
     return out
 
 
-def _cpu_s(pid):
-    """User + system CPU time of process `pid` so far (all its threads), s."""
-    fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
-
-
-def paced_all_in_one_cores(seconds):
-    """An idle `all_in_one` (Fig. 2 YAML; paced lockstep at real_time_factor 1, its default)
-    as a user starts it: its CPU time over `seconds` of wall time once stepping, in cores."""
-    tmp = tempfile.mkdtemp(prefix='vsd_bench_aio_')
-    procs, watch = Processes(tmp), StatusWatch()
-    try:
-        p = procs.start('vsd_bringup', 'all_in_one', '--ros-args', '--params-file', VSD,
-                        '--params-file', FIG2)
-        watch.stepping_windows(1, 60.0)
-        c0, t0 = _cpu_s(p.popen.pid), time.monotonic()
-        watch.spin_until(lambda: time.monotonic() - t0 >= seconds, seconds + 10.0)
-        cores = (_cpu_s(p.popen.pid) - c0) / (time.monotonic() - t0)
-    except RuntimeError as e:
-        raise RuntimeError(f'{e}\n{procs.logs()}') from None
-    finally:
-        watch.close()
-        procs.stop()
-        shutil.rmtree(tmp, ignore_errors=True)
-    return round(cores, 3)
-
-
-# ---- a machine 3x slower, emulated ------------------------------------------------------------
 def _loop_s(loops=3_000_000):
     t0 = time.perf_counter()
     x = 0
@@ -576,6 +571,34 @@ def bench_slow(cfg):
                       sim_params=['realtime_priority:=0'])
     out.update({f'slow_realtime_{k}': v for k, v in rt.items()})
     return out
+
+
+# ---- idle all_in_one -----------------------------------------------------------------------
+def _cpu_seconds(pid):
+    """User + system CPU time of process `pid` (Linux /proc), s."""
+    with open(f'/proc/{pid}/stat') as f:
+        fields = f.read().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+def all_in_one_run(seconds, *args):
+    """all_in_one (production YAML, no goal, `args`) as a process for `seconds` once it steps:
+    (cores' worth of CPU it used, sim time / wall time), from the sim's ~/status."""
+    with processes_watched('vsd_bench_idle_') as (procs, watch):
+        proc = procs.start('vsd_bringup', 'all_in_one', '--ros-args', '--params-file', VSD, *args)
+        windows = watch.stepping_windows(1, 60.0)
+        cpu0, wall0, sim0 = _cpu_seconds(proc.popen.pid), time.monotonic(), windows[-1][1].sim_time
+        n = len(watch.status)
+        watch.spin_until(lambda: time.monotonic() - wall0 >= seconds and len(watch.status) > n, seconds + 10.0)
+        cpu1, (wall1, last) = _cpu_seconds(proc.popen.pid), watch.status[-1]
+    wall = time.monotonic() - wall0
+    return round((cpu1 - cpu0) / wall, 3), round((last.sim_time - sim0) / (wall1 - wall0), 3)
+
+
+def bench_idle(cfg):
+    cpu, rtf = all_in_one_run(cfg['idle_s'])
+    _, unpaced = all_in_one_run(cfg['idle_s'], '-p', 'real_time_factor:=0.0')
+    return {'idle_all_in_one_cpu': cpu, 'idle_all_in_one_rtf': rtf, 'all_in_one_unpaced_rtf': unpaced}
 
 
 # ---- bags ----------------------------------------------------------------------------------
@@ -726,12 +749,14 @@ def _rows():
         ('  recorder lost messages', 'realtime_overload_recorder_lost_messages'),
         ('  late commands, % of steps', 'realtime_overload_late_commands_pct'),
         ('paced lockstep, factor reached (asked 1.0)', 'paced_rtf'),
-        ('idle paced all_in_one, cores', 'paced_all_in_one_cores'),
         ('3x slower (2 busy loops per core): factor', 'slow_factor'),
         ('  lockstep 3 processes RTF', 'slow_lockstep_3proc_rtf'),
         ('  real time: command age p99, us', 'slow_realtime_command_age_us.p99'),
         ('  real time: late commands, % of steps', 'slow_realtime_late_commands_pct'),
         ('  real time: skipped states, % of steps', 'slow_realtime_skipped_states_pct'),
+        ('idle all_in_one (paced at 1), cores of CPU', 'idle_all_in_one_cpu'),
+        ('  factor reached', 'idle_all_in_one_rtf'),
+        ('all_in_one real_time_factor 0, factor reached', 'all_in_one_unpaced_rtf'),
         ('recorder, msgs/s', 'recorder_msgs_per_s'),
         ('raw MCAP writer, msgs/s', 'raw_mcap_msgs_per_s'),
         ('analysis read, msgs/s', 'analyze_msgs_per_s'),
@@ -839,7 +864,8 @@ def main(argv=None):
     results = {'quick': opts.quick, 'machine': machine(), 'realtime_sim_params': opts.sim_param,
                'started': time.strftime('%Y-%m-%dT%H:%M:%S%z')}
     runners = {'bare': bench_bare, 'inproc': bench_inproc, 'floor': bench_floor_section,
-               'multiproc': bench_multiproc, 'realtime': bench_realtime, 'slow': bench_slow,
+               'multiproc': bench_multiproc, 'realtime': bench_realtime, 'idle': bench_idle,
+               'slow': bench_slow,
                'bag': bench_bag_section,
                'study': bench_study_section, 'demo': bench_demo_section}
     t_start = time.monotonic()
