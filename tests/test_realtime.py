@@ -72,10 +72,13 @@ class Trace:
         in periods of the applied commands, fallback steps after the first applied command)."""
         stamp_of = {tau: stamp for stamp, tau in self.held}
         ages, fallbacks, started, newest = [], 0, False, -1
+        self.fallback_ns = []               # the sim time of each such fallback step
         for now_ns, tau in self.steps:
             stamp = stamp_of.get(tau)
             if stamp is None:
                 fallbacks += started        # before the first command: not an expired step
+                if started:
+                    self.fallback_ns.append(now_ns)
                 continue
             started = True
             age = now_ns - stamp
@@ -120,7 +123,13 @@ def test_overload_keeps_the_command_age_bounded_and_says_so(context, capfd):
     assert last.expired_steps <= c.expired_steps and last.skipped_states <= c.skipped_states
     err = capfd.readouterr().err
     if c.expired_steps:
-        assert 'stepping with the brake' in err and last.expired_steps > 0
+        assert 'stepping with the brake' in err
+        # A status counts the steps braked before its own stamp (seen: the only ones came after
+        # the last status, at t = 4.004 s, so that status rightly said 0); one braked 10 ms or
+        # more before it must be in it.
+        last_ns = last.header.stamp.sec * 1_000_000_000 + last.header.stamp.nanosec
+        if any(t <= last_ns - 10_000_000 for t in trace.fallback_ns):
+            assert last.expired_steps > 0
     else:
         assert 'stepping with the brake' not in err
     status = got['controller/status'][-1]

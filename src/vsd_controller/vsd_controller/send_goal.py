@@ -173,16 +173,20 @@ def _send(node, args, stop):
     log.info(f'goal sent on {pub.topic_name} in {args.frame} (stamp {stamp.sec}.{stamp.nanosec:09d})')
     if stop:
         return NOT_ACKNOWLEDGED
-    ack_deadline = min(deadline, time.monotonic() + args.ack_timeout)
+    # The goal node's answer gets its own --ack-timeout from the send, even when discovery used
+    # up most of --timeout (seen on a loaded machine: a goal accepted 2 ms after it was sent had
+    # been given up as never acknowledged); --timeout then judges only whether it is reached.
+    ack_deadline = time.monotonic() + args.ack_timeout
     goal_id, last = None, None
     while not stop:
         now = time.monotonic()
-        if goal_id is None and now > ack_deadline:
-            log.error(f'goal never acknowledged: no {status_sub.topic_name} about it (stamp '
-                      f'{stamp.sec}.{stamp.nanosec:09d}) within {min(args.ack_timeout, args.timeout):g} s; '
-                      'the goal node did not receive it, or is older than this send_goal')
-            return NOT_ACKNOWLEDGED
-        if now > deadline:
+        if goal_id is None:
+            if now > ack_deadline:
+                log.error(f'goal never acknowledged: no {status_sub.topic_name} about it (stamp '
+                          f'{stamp.sec}.{stamp.nanosec:09d}) within {args.ack_timeout:g} s; '
+                          'the goal node did not receive it, or is older than this send_goal')
+                return NOT_ACKNOWLEDGED
+        elif now > deadline:
             err = (f' (at the last status |e_p| = {last.position_error:.2e} m, theta~ = '
                    f'{math.degrees(last.orientation_error):.4f} deg; is the sim paused?)' if last else '')
             log.error(f'goal {goal_id} accepted but not reached within {args.timeout:g} s{err}')
