@@ -52,7 +52,11 @@ from vsd_ros.interfaces import message_class
 from vsd_ros.run import parse_node_args, run
 
 NODE_NAME = 'recorder'
-QUEUE_DEPTH = 1000        # reader history: a lagging recorder loses nothing below this
+# Reader history: a lagging recorder loses nothing below this. As deep as the publishers'
+# history (vsd_ros.qos.PUBLISHER_HISTORY): a recorder stopped for 0.5 s beside a lockstep that
+# runs 3.2 k steps/s (the compiled step, issue 21) gets 1600 samples in one burst when it
+# resumes, and a 1000-deep reader queue dropped the oldest of them (seen: 81 effort_command).
+QUEUE_DEPTH = qos.PUBLISHER_HISTORY
 STAMP_TRUST_NS = 10 * 10**9  # header stamps further than this from /clock are not sim time
 _TIME = struct.Struct('<iI')  # builtin_interfaces/Time at CDR offset 4: sec, nanosec
 
