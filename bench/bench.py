@@ -15,6 +15,9 @@ Prints a table and writes bench/latest.json. Sections, in this order:
              (overload); paced lockstep at real_time_factor 1 in one process (the factor reached).
              Each process's CPU time per 1 kHz callback
              (bench/stepcost.py): step_cost_us {sim, controller, goal, recorder}
+  wake       what one publish costs its thread by what the reader is doing: none, another process
+             busy taking, or asleep between 1 kHz publishes (bench/bench_wake.py: the wake-up
+             every real-time publish pays, beyond the nodes' code)
   slow       issue 21's machine 3x slower, emulated (two busy loops per core): lockstep as
              three processes, real time with the recorder
   idle       all_in_one (production YAML, no goal) as a process: paced at real time by default,
@@ -69,15 +72,15 @@ import stepcost  # noqa: E402
 
 harness.INSTALL = str(ROOT / 'ros2_ws' / 'install')
 
-SECTIONS = ('bare', 'inproc', 'floor', 'multiproc', 'realtime', 'idle', 'slow', 'bag', 'study', 'demo')
+SECTIONS = ('bare', 'inproc', 'floor', 'multiproc', 'realtime', 'wake', 'idle', 'slow', 'bag', 'study', 'demo')
 # demo_plan: None = the whole of config/demo.yaml as `make demo` runs it; else (the first n runs
 # of it, each for duration s)
 FULL = dict(bare_steps=20_000, inproc_s=5.0, floor_rounds=3, floor_s=3.0, multiproc_s=8.0,
             realtime_s=60.0, overload_s=30.0, paced_s=10.0, recorder_msgs=50_000, raw_msgs=100_000,
-            analysis_msgs=1_000_000, study_trials=40, demo_plan=None, idle_s=10.0)
+            analysis_msgs=1_000_000, study_trials=40, demo_plan=None, idle_s=10.0, wake_n=3000)
 QUICK = dict(bare_steps=3_000, inproc_s=1.5, floor_rounds=2, floor_s=1.0, multiproc_s=3.0,
              realtime_s=6.0, overload_s=4.0, paced_s=2.0, recorder_msgs=5_000, raw_msgs=20_000,
-             analysis_msgs=100_000, study_trials=8, idle_s=3.0,
+             analysis_msgs=100_000, study_trials=8, idle_s=3.0, wake_n=500,
              demo_plan=(2, 1.0))
 TARGETS = {   # issue 7; a figure without a target is informative
     'lockstep_inproc_rtf': ('>=', 15.0),   # issue 21 (issue 7: 10)
@@ -597,8 +600,21 @@ def all_in_one_run(seconds, *args):
 
 def bench_idle(cfg):
     cpu, rtf = all_in_one_run(cfg['idle_s'])
-    _, unpaced = all_in_one_run(cfg['idle_s'], '-p', 'real_time_factor:=0.0')
-    return {'idle_all_in_one_cpu': cpu, 'idle_all_in_one_rtf': rtf, 'all_in_one_unpaced_rtf': unpaced}
+    unpaced_cpu, unpaced = all_in_one_run(cfg['idle_s'], '-p', 'real_time_factor:=0.0')
+    # CPU per sim step (1 ms), us: the same work paced (bursts of ~5 steps, then a sleep) and
+    # back to back; their ratio is what an idle core between bursts costs on this machine
+    per_step = {'paced': round(1e3 * cpu / rtf, 1) if rtf else None,
+                'unpaced': round(1e3 * unpaced_cpu / unpaced, 1) if unpaced else None}
+    return {'idle_all_in_one_cpu': cpu, 'idle_all_in_one_rtf': rtf, 'all_in_one_unpaced_rtf': unpaced,
+            'all_in_one_cpu_us_per_step': per_step}
+
+
+# ---- the wake-up a publish pays ------------------------------------------------------------
+def bench_wake(cfg):
+    import bench_wake
+    r = bench_wake.measure(n=cfg['wake_n'])
+    return {'publish_cpu_us': {k: v for k, v in r.items() if isinstance(v, dict)},
+            'publish_wake_cost_us': r['wake_cost_us']}
 
 
 # ---- bags ----------------------------------------------------------------------------------
@@ -749,6 +765,11 @@ def _rows():
         ('  recorder lost messages', 'realtime_overload_recorder_lost_messages'),
         ('  late commands, % of steps', 'realtime_overload_late_commands_pct'),
         ('paced lockstep, factor reached (asked 1.0)', 'paced_rtf'),
+        ('one publish, thread CPU p50, us: no reader / asleep after', ('publish_cpu_us.no_reader.p50',
+                                                                     'publish_cpu_us.no_reader_after_sleep.p50')),
+        ('  reader in another process, busy / asleep', ('publish_cpu_us.reader_awake.p50',
+                                                        'publish_cpu_us.reader_asleep.p50')),
+        ('  waking the reader, us per publish', 'publish_wake_cost_us'),
         ('3x slower (2 busy loops per core): factor', 'slow_factor'),
         ('  lockstep 3 processes RTF', 'slow_lockstep_3proc_rtf'),
         ('  real time: command age p99, us', 'slow_realtime_command_age_us.p99'),
@@ -756,6 +777,8 @@ def _rows():
         ('  real time: skipped states, % of steps', 'slow_realtime_skipped_states_pct'),
         ('idle all_in_one (paced at 1), cores of CPU', 'idle_all_in_one_cpu'),
         ('  factor reached', 'idle_all_in_one_rtf'),
+        ('  CPU per sim step, us: paced / unpaced', ('all_in_one_cpu_us_per_step.paced',
+                                                      'all_in_one_cpu_us_per_step.unpaced')),
         ('all_in_one real_time_factor 0, factor reached', 'all_in_one_unpaced_rtf'),
         ('recorder, msgs/s', 'recorder_msgs_per_s'),
         ('raw MCAP writer, msgs/s', 'raw_mcap_msgs_per_s'),
@@ -864,7 +887,8 @@ def main(argv=None):
     results = {'quick': opts.quick, 'machine': machine(), 'realtime_sim_params': opts.sim_param,
                'started': time.strftime('%Y-%m-%dT%H:%M:%S%z')}
     runners = {'bare': bench_bare, 'inproc': bench_inproc, 'floor': bench_floor_section,
-               'multiproc': bench_multiproc, 'realtime': bench_realtime, 'idle': bench_idle,
+               'multiproc': bench_multiproc, 'realtime': bench_realtime, 'wake': bench_wake,
+               'idle': bench_idle,
                'slow': bench_slow,
                'bag': bench_bag_section,
                'study': bench_study_section, 'demo': bench_demo_section}
