@@ -15,6 +15,7 @@ import numpy as np
 from vsd_core import arm, euler, quaternion
 from vsd_core.kinematics import ArmModel
 from vsd_core.physics import Physics
+from vsd_controller import fast_law
 from vsd_controller.law import VsdLaw
 
 # Recorded per step: attribute of LawOutput -> its length ("n": one per joint of the arm).
@@ -79,7 +80,9 @@ def run(setpoints, duration, law=None, physics=None, q0=None, start_pose=None):
     ``setpoints``: :class:`Setpoint` list sorted by ``t``; the first must start at 0.
     Start at rest at ``q0`` (rad), else at the IK solution of ``start_pose = (x, xi)``
     seeded from ``home``, else at ``home``. ``law``/``physics`` default to the default
-    arm description and gains.
+    arm description and gains. ``law``: a :class:`VsdLaw` (the reference: each step's
+    :class:`LawOutput` copied field by field) or a :class:`vsd_controller.fast_law.FastLaw`
+    (each step evaluated into its buffer, the buffer's row logged whole): the same arrays.
     """
     setpoints = sorted(setpoints, key=lambda s: s.t)
     if not setpoints or setpoints[0].t != 0.0:
@@ -113,6 +116,10 @@ def run(setpoints, duration, law=None, physics=None, q0=None, start_pose=None):
     arrays.update(vectors)
     arrays.update(scalars)
 
+    if _is_fast(law):
+        _run_fast(law, physics, arrays, rows, n_steps, dt_ns, switch_ns, targets)
+        return RunResult(arrays, setpoints, dt, q0)
+
     data = physics.data
     t_log, q_log, qdot_log = arrays["t"], arrays["q"], arrays["qdot"]
     effort_log, segment_log, saturated_log = arrays["applied_effort"], arrays["segment"], arrays["saturated"]
@@ -139,6 +146,49 @@ def run(setpoints, duration, law=None, physics=None, q0=None, start_pose=None):
             physics.step(out.tau)      # Eq. (24): the law, Eq. (22), into the arm, Eq. (23)
             effort_log[k] = data.actuator_force
     return RunResult(arrays, setpoints, dt, q0)
+
+
+def _is_fast(law):
+    """True for a law that evaluates into one buffer (:class:`vsd_controller.fast_law.FastLaw`)."""
+    return callable(getattr(law, "evaluate", None)) and isinstance(getattr(law, "out", None), np.ndarray)
+
+
+def _run_fast(law, physics, arrays, rows, n_steps, dt_ns, switch_ns, targets):
+    """The loop of :func:`run` for a :class:`FastLaw`: each step's whole buffer
+    (:data:`fast_law.FIELDS`) is one row of a (rows, len(out)) log, split into ``arrays``'
+    named columns at the end (the same columns, shapes and dtypes as the reference loop's)."""
+    parts = fast_law.slices(law.n_joints)
+    width = law.out.size
+    if max(s.stop for s in parts.values()) != width:
+        raise ValueError(f"the law's buffer has {width} values, fast_law.FIELDS lays out "
+                         f"{max(s.stop for s in parts.values())}")
+    log = np.zeros((rows, width))
+    tau = parts["tau"]
+    data = physics.data
+    t_log, q_log, qdot_log = arrays["t"], arrays["q"], arrays["qdot"]
+    effort_log, segment_log = arrays["applied_effort"], arrays["segment"]
+    evaluate = law.evaluate
+    segment = 0
+    x_d, xi_d = targets[0]
+    for k in range(rows):
+        while segment + 1 < len(switch_ns) and k * dt_ns >= switch_ns[segment + 1]:
+            segment += 1
+            x_d, xi_d = targets[segment]
+        out = evaluate(data.qpos, data.qvel, x_d, xi_d)
+        t_log[k] = data.time
+        q_log[k] = data.qpos
+        qdot_log[k] = data.qvel
+        segment_log[k] = segment
+        log[k] = out
+        if k < n_steps:
+            physics.step(out[tau])     # Eq. (24): the law, Eq. (22), into the arm, Eq. (23)
+            effort_log[k] = data.actuator_force
+    # The buffer's columns into the named arrays (copies: each its own contiguous array).
+    arrays["saturated"][:] = log[:, parts["saturated"].start] != 0.0
+    for name in _VECTOR_FIELDS:
+        arrays[name][:] = log[:, parts[name]]
+    for name in _SCALAR_FIELDS:
+        arrays[name][:] = log[:, parts[name].start]
 
 
 def settling_time(result, segment=0, tol_p=1e-3, tol_o=math.radians(0.1)):
