@@ -2,7 +2,7 @@
 
 It builds the start configuration (IK, self-motion), the normalisation at that start, the
 gains, runs the ROS-free closed loop (:func:`vsd_controller.runner.run`: the same physics and
-law as the nodes) for the study's duration and computes the metrics with
+law as the nodes, the compiled :class:`vsd_controller.fast_law.FastLaw`) for the study's duration and computes the metrics with
 :func:`vsd_bag.metrics.segment_metrics` (the analysis the demo's bags get). Every trial builds
 fresh MuJoCo data (no solver warm start carried over from another trial), so the same trial
 gives the same numbers on any worker, in any order.
@@ -30,12 +30,18 @@ import numpy as np
 
 from vsd_bag import metrics as bag_metrics
 from vsd_controller import runner
-from vsd_controller.law import VsdLaw, config_from_parameters
+from vsd_controller.fast_law import FastLaw
+from vsd_controller.law import config_from_parameters
 from vsd_core import arm as core_arm
 from vsd_core import euler, quaternion
 from vsd_core.kinematics import ArmModel, IKError
 from vsd_core.physics import Physics
 from vsd_study import start as start_mod
+
+# The law every trial runs: the compiled one (its own numpy reference when the extension is not
+# built); bench/bench_study.py swaps in vsd_controller.law.VsdLaw, the reference, to measure the
+# ratio in the same run. Both give the same table to rounding (tests/test_study_demo.py).
+LAW = FastLaw
 
 QDOT_RUNAWAY = 100.0     # rad/s: a joint faster than this is a runaway (the arm's moves: < 10)
 
@@ -275,7 +281,7 @@ def run_trial(study, scenario, point, index=0):
         gains, options = config_from_parameters(
             {**{k: v for k, v in base.items() if k not in INPUT_COLUMNS},
              'kp': kp, 'cp': cp, 'ko': ko, 'co': co, 'c0': c0})
-        law = VsdLaw(ArmModel(model=mj_model), gains, options)
+        law = LAW(ArmModel(model=mj_model), gains, options)
         physics = Physics(model=mj_model)                 # fresh MjData: no warm start carried over
         # MuJoCo's warnings go into the reason instead of MUJOCO_LOG.TXT in the working directory.
         warnings = []
