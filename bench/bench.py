@@ -761,6 +761,8 @@ def _rows():
         ('raw MCAP writer, msgs/s', 'raw_mcap_msgs_per_s'),
         ('analysis read, msgs/s', 'analyze_msgs_per_s'),
         ('study trials/s, serial / Ray', ('study_trials_per_s.serial', 'study_trials_per_s.ray')),
+        ('  serial, numpy reference law / compiled over it', ('study_trials_per_s.serial_reference',
+                                                               'study_compiled_to_reference_ratio')),
         ('make demo wall, one run at a time, s', 'demo_wall_s_serial'),
         ('make demo wall, --jobs = cores, s', 'demo_wall_s_parallel'),
         ('  speed-up (serial / parallel)', 'demo_parallel_speedup'),

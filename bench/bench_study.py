@@ -5,9 +5,12 @@ The same Latin-hypercube study (the Fig. 2 move, ``--duration`` s of sim time pe
 zeta_p, zeta_o, omega_p/omega_o and the start's self-motion) runs once serially in this process
 and once on a fresh local Ray with ``--workers`` CPUs; both tables must hold the same numbers.
 Figures: ``study_trials_per_s`` {serial, ray} (finished trials / wall time of the run, Ray's
-start-up excluded), their ratio, ``ray_startup_s`` (``ray.init`` of a local instance),
-``study_trial_cost_s`` (serial wall per trial) and the cost model of a 10^5-trial study:
-``trial cost x trials / workers`` (+ start-up), for a few cluster sizes.
+start-up excluded), their ratio, ``study_trials_per_s.serial_reference`` (the serial run again
+with the numpy reference law, VsdLaw, instead of the compiled FastLaw the study runs) and
+``study_compiled_to_reference_ratio`` (reference wall / compiled wall), ``ray_startup_s``
+(``ray.init`` of a local instance), ``study_trial_cost_s`` (serial wall per trial) and the cost
+model of a 10^5-trial study: ``trial cost x trials / workers`` (+ start-up), for a few cluster
+sizes.
 
 With ``--nodes`` (default on; ``--no-nodes`` skips it) the same study also runs through the CLI
 with ``--address`` on a real Ray cluster on this machine (tests/ray_cluster.py: `ray start`
@@ -49,6 +52,7 @@ def measure(trials=40, duration=2.0, workers=2, big=100_000, big_duration=4.0):
     t0 = time.perf_counter()
     execute.run_study(study, tmp / 'serial.csv', execute.SerialExecutor(), progress=False)
     serial_s = time.perf_counter() - t0
+    reference_s = _serial_reference(study, tmp / 'reference.csv')
 
     t0 = time.perf_counter()
     ex = execute.RayExecutor(workers=workers)
@@ -67,8 +71,10 @@ def measure(trials=40, duration=2.0, workers=2, big=100_000, big_duration=4.0):
     model = {str(n): round(per_big * big / n + startup, 1) for n in (2, 32, 256)}
     return {
         'study_trials': trials, 'study_trial_duration_s': duration, 'study_workers': used,
-        'study_trials_per_s': {'serial': round(trials / serial_s, 2), 'ray': round(trials / ray_s, 2)},
+        'study_trials_per_s': {'serial': round(trials / serial_s, 2), 'ray': round(trials / ray_s, 2),
+                               'serial_reference': round(trials / reference_s, 2)},
         'study_ray_to_serial_ratio': round(serial_s / ray_s, 2),
+        'study_compiled_to_reference_ratio': round(reference_s / serial_s, 2),
         'ray_startup_s': round(startup, 2),
         'study_trial_cost_s': round(cost, 4),
         'study_serial_equals_ray': same,
@@ -76,6 +82,20 @@ def measure(trials=40, duration=2.0, workers=2, big=100_000, big_duration=4.0):
                              'trial_cost_s': round(per_big, 4),
                              'wall_s_by_workers': model},
     }
+
+
+def _serial_reference(study, out):
+    """Wall time (s) of the same serial study with the numpy reference law (VsdLaw) in every
+    trial instead of the compiled FastLaw (vsd_study.trial.LAW)."""
+    from vsd_controller.law import VsdLaw
+    from vsd_study import execute, trial
+    compiled, trial.LAW = trial.LAW, VsdLaw
+    try:
+        t0 = time.perf_counter()
+        execute.run_study(study, out, execute.SerialExecutor(), progress=False)
+        return time.perf_counter() - t0
+    finally:
+        trial.LAW = compiled
 
 
 def measure_nodes(trials=40, duration=2.0):
