@@ -259,6 +259,28 @@
   replace: "if False:"
   tests: [tests/test_faults_states.py]
 
+# ---- issue 21 item 5: runner.run's fast path for a FastLaw (the gain study's loop) -------------
+- id: runner-fast-path-not-taken
+  what: runner.run never takes the fast path (a FastLaw runs through compute, field by field)
+  file: src/vsd_controller/vsd_controller/runner.py
+  find: "    if _is_fast(law):"
+  replace: "    if False:"
+  tests: [src/vsd_controller/test/test_runner_fast.py]
+
+- id: runner-fast-bool-column
+  what: the fast path's saturated column read from the buffer's neighbouring bool (ill_conditioned)
+  file: src/vsd_controller/vsd_controller/runner.py
+  find: 'arrays["saturated"][:] = log[:, parts["saturated"].start] != 0.0'
+  replace: 'arrays["saturated"][:] = log[:, parts["ill_conditioned"].start] != 0.0'
+  tests: [src/vsd_controller/test/test_runner_fast.py]
+
+- id: runner-fast-scalar-off-by-one
+  what: the fast path's scalar columns split one column off (each takes its left neighbour)
+  file: src/vsd_controller/vsd_controller/runner.py
+  find: "arrays[name][:] = log[:, parts[name].start]\n"
+  replace: "arrays[name][:] = log[:, parts[name].start - 1]\n"
+  tests: [src/vsd_controller/test/test_runner_fast.py]
+
 # ---- the goal node ----------------------------------------------------------------------------
 - id: goal-world-rotation-transposed
   what: a world-frame goal position rotated with R instead of R^T
