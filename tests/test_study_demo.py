@@ -32,11 +32,12 @@ def _same_numbers(fresh, committed, rel=1e-9, tiny=1e-12):
 
 def test_the_committed_table_is_current(result):
     """Rerunning a few committed trials now gives their committed numbers (so the table belongs
-    to this code, arm and study file), and every trial key is the study's. Bit for bit on a CPU
-    of the kind that wrote the table; on another x86-64 the last bits move (seen: the table from
-    an Intel Xeon rerun on an AMD EPYC, start joints and gains 1 ulp apart: numpy's and
-    OpenBLAS's kernels differ by instruction set), so floats agree to 1e-9 relative (1e-12 near 0), every
-    text and count exactly. A changed formula, gain or study file moves them far more."""
+    to this code, arm and study file), and every trial key is the study's. The last bits move:
+    the tables were written with the numpy law and trials now run the compiled one (sums in
+    another order: ~1e-15 per step), and on another x86-64 (seen: the table from an Intel Xeon
+    rerun on an AMD EPYC, start joints and gains 1 ulp apart: numpy's and OpenBLAS's kernels
+    differ by instruction set), so floats agree to 1e-9 relative (1e-12 near 0), every text and
+    count exactly. A changed formula, gain or study file moves them far more."""
     study = spec.load_study(result.dir / 'study.yaml')
     rows = result.results.rows
     expected = {spec.trial_key(study, study.scenarios[0], p) for p in study.points()}
