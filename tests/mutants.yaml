@@ -263,8 +263,8 @@
 - id: runner-fast-path-not-taken
   what: runner.run never takes the fast path (a FastLaw runs through compute, field by field)
   file: src/vsd_controller/vsd_controller/runner.py
-  find: "    if _is_fast(law):"
-  replace: "    if False:"
+  find: "(_fast_steps if _is_fast(law) else _reference_steps)"
+  replace: "(_fast_steps if False else _reference_steps)"
   tests: [src/vsd_controller/test/test_runner_fast.py]
 
 - id: runner-fast-bool-column

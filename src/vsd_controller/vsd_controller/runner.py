@@ -111,40 +111,30 @@ def run(setpoints, duration, law=None, physics=None, q0=None, start_pose=None):
     arrays = {"t": np.zeros(rows), "q": np.zeros((rows, nv)), "qdot": np.zeros((rows, nv)),
               "applied_effort": np.zeros((rows, nv)), "segment": np.zeros(rows, dtype=np.int32),
               "saturated": np.zeros(rows, dtype=bool)}
-    vectors = {name: np.zeros((rows, nv if n == "n" else n)) for name, n in _VECTOR_FIELDS.items()}
-    scalars = {name: np.zeros(rows) for name in _SCALAR_FIELDS}
-    arrays.update(vectors)
-    arrays.update(scalars)
+    arrays.update({name: np.zeros((rows, nv if n == "n" else n)) for name, n in _VECTOR_FIELDS.items()})
+    arrays.update({name: np.zeros(rows) for name in _SCALAR_FIELDS})
 
-    if _is_fast(law):
-        _run_fast(law, physics, arrays, rows, n_steps, dt_ns, switch_ns, targets)
-        return RunResult(arrays, setpoints, dt, q0)
-
+    # Step k's law and log: a FastLaw into its buffer, logged whole (split at the end), else
+    # the reference's LawOutput copied field by field; each returns the torque to apply.
+    law_step, finish = (_fast_steps if _is_fast(law) else _reference_steps)(law, arrays, rows)
     data = physics.data
     t_log, q_log, qdot_log = arrays["t"], arrays["q"], arrays["qdot"]
-    effort_log, segment_log, saturated_log = arrays["applied_effort"], arrays["segment"], arrays["saturated"]
-    vector_items = tuple(vectors.items())
-    scalar_items = tuple(scalars.items())
+    effort_log, segment_log = arrays["applied_effort"], arrays["segment"]
     segment = 0
     x_d, xi_d = targets[0]
-    compute = law.compute
     for k in range(rows):
         while segment + 1 < len(switch_ns) and k * dt_ns >= switch_ns[segment + 1]:
             segment += 1
             x_d, xi_d = targets[segment]
-        out = compute(data.qpos, data.qvel, x_d, xi_d)
+        tau = law_step(k, data.qpos, data.qvel, x_d, xi_d)
         t_log[k] = data.time
         q_log[k] = data.qpos
         qdot_log[k] = data.qvel
         segment_log[k] = segment
-        saturated_log[k] = out.saturated
-        for name, log in vector_items:
-            log[k] = getattr(out, name)
-        for name, log in scalar_items:
-            log[k] = getattr(out, name)
         if k < n_steps:
-            physics.step(out.tau)      # Eq. (24): the law, Eq. (22), into the arm, Eq. (23)
+            physics.step(tau)          # Eq. (24): the law, Eq. (22), into the arm, Eq. (23)
             effort_log[k] = data.actuator_force
+    finish()
     return RunResult(arrays, setpoints, dt, q0)
 
 
@@ -153,10 +143,27 @@ def _is_fast(law):
     return callable(getattr(law, "evaluate", None)) and isinstance(getattr(law, "out", None), np.ndarray)
 
 
-def _run_fast(law, physics, arrays, rows, n_steps, dt_ns, switch_ns, targets):
-    """The loop of :func:`run` for a :class:`FastLaw`: each step's whole buffer
+def _reference_steps(law, arrays, rows):
+    """``(step, finish)`` of :func:`run` for a :class:`VsdLaw`: each step's :class:`LawOutput`
+    copied field by field into ``arrays``."""
+    saturated_log = arrays["saturated"]
+    items = tuple((name, arrays[name]) for name in (*_VECTOR_FIELDS, *_SCALAR_FIELDS))
+    compute = law.compute
+
+    def step(k, q, qdot, x_d, xi_d):
+        out = compute(q, qdot, x_d, xi_d)
+        saturated_log[k] = out.saturated
+        for name, log in items:
+            log[k] = getattr(out, name)
+        return out.tau
+
+    return step, lambda: None
+
+
+def _fast_steps(law, arrays, rows):
+    """``(step, finish)`` of :func:`run` for a :class:`FastLaw`: each step's whole buffer
     (:data:`fast_law.FIELDS`) is one row of a (rows, len(out)) log, split into ``arrays``'
-    named columns at the end (the same columns, shapes and dtypes as the reference loop's)."""
+    named columns at the end (the same columns, shapes and dtypes as the reference's)."""
     parts = fast_law.slices(law.n_joints)
     width = law.out.size
     if max(s.stop for s in parts.values()) != width:
@@ -164,31 +171,22 @@ def _run_fast(law, physics, arrays, rows, n_steps, dt_ns, switch_ns, targets):
                          f"{max(s.stop for s in parts.values())}")
     log = np.zeros((rows, width))
     tau = parts["tau"]
-    data = physics.data
-    t_log, q_log, qdot_log = arrays["t"], arrays["q"], arrays["qdot"]
-    effort_log, segment_log = arrays["applied_effort"], arrays["segment"]
     evaluate = law.evaluate
-    segment = 0
-    x_d, xi_d = targets[0]
-    for k in range(rows):
-        while segment + 1 < len(switch_ns) and k * dt_ns >= switch_ns[segment + 1]:
-            segment += 1
-            x_d, xi_d = targets[segment]
-        out = evaluate(data.qpos, data.qvel, x_d, xi_d)
-        t_log[k] = data.time
-        q_log[k] = data.qpos
-        qdot_log[k] = data.qvel
-        segment_log[k] = segment
+
+    def step(k, q, qdot, x_d, xi_d):
+        out = evaluate(q, qdot, x_d, xi_d)
         log[k] = out
-        if k < n_steps:
-            physics.step(out[tau])     # Eq. (24): the law, Eq. (22), into the arm, Eq. (23)
-            effort_log[k] = data.actuator_force
-    # The buffer's columns into the named arrays (copies: each its own contiguous array).
-    arrays["saturated"][:] = log[:, parts["saturated"].start] != 0.0
-    for name in _VECTOR_FIELDS:
-        arrays[name][:] = log[:, parts[name]]
-    for name in _SCALAR_FIELDS:
-        arrays[name][:] = log[:, parts[name].start]
+        return out[tau]                # a view, read by physics.step before the next evaluate
+
+    def finish():
+        # The buffer's columns into the named arrays (copies: each its own contiguous array).
+        arrays["saturated"][:] = log[:, parts["saturated"].start] != 0.0
+        for name in _VECTOR_FIELDS:
+            arrays[name][:] = log[:, parts[name]]
+        for name in _SCALAR_FIELDS:
+            arrays[name][:] = log[:, parts[name].start]
+
+    return step, finish
 
 
 def settling_time(result, segment=0, tol_p=1e-3, tol_o=math.radians(0.1)):
