@@ -120,7 +120,14 @@ def _probe_node():
     import numpy
     from vsd_study import trial  # noqa: F401  (the trial's own imports)
     return {'node': ray.get_runtime_context().get_node_id(), 'mujoco': mujoco.__version__,
-            'numpy': numpy.__version__, 'python': sys.version.split()[0]}
+            'numpy': numpy.__version__, 'python': sys.version.split()[0], 'compiled law': _compiled_law()}
+
+
+def _compiled_law():
+    """Whether this process runs the trials' law compiled (vsd_controller._fastlaw loaded, shipped
+    with the package) or its numpy reference: the two differ in the last bits."""
+    from vsd_controller import fast_law
+    return 'loaded' if fast_law.BUILD_ERROR is None else 'not loaded'
 
 
 def _import_error(exc):
@@ -239,8 +246,8 @@ class RayExecutor:
                 'env_vars': {'RAY_USAGE_STATS_ENABLED': '0', 'PYTHONDONTWRITEBYTECODE': '1'}}
 
     def _check_nodes(self, timeout):
-        """Every alive node imports the trial's code with the driver's MuJoCo and NumPy; one
-        clear error naming the node otherwise. Returns {node id: its versions}."""
+        """Every alive node imports the trial's code with the driver's MuJoCo and NumPy, and runs
+        the law compiled if the driver does (else numpy); one clear error naming the node otherwise. Returns {node id: its versions}."""
         import mujoco
         import numpy
         from ray.util.scheduling_strategies import NodeAffinitySchedulingStrategy
@@ -262,7 +269,7 @@ class RayExecutor:
                 if err is not None:
                     raise _missing(err, where) from None
                 raise ExecutionError(f'{where} cannot run a trial: {str(exc).splitlines()[0][:300]}') from None
-            want = {'mujoco': mujoco.__version__, 'numpy': numpy.__version__}
+            want = {'mujoco': mujoco.__version__, 'numpy': numpy.__version__, 'compiled law': _compiled_law()}
             other = {k: (found[nid][k], v) for k, v in want.items() if found[nid][k] != v}
             if other:
                 raise ExecutionError(f'{where} has {", ".join(f"{k} {a} (the driver: {b})" for k, (a, b) in other.items())}: '

@@ -2,8 +2,9 @@
 
 It builds the start configuration (IK, self-motion), the normalisation at that start, the
 gains, runs the ROS-free closed loop (:func:`vsd_controller.runner.run`: the same physics and
-law as the nodes, the compiled :class:`vsd_controller.fast_law.FastLaw`) for the study's duration and computes the metrics with
-:func:`vsd_bag.metrics.segment_metrics` (the analysis the demo's bags get). Every trial builds
+law as the nodes, the compiled :class:`vsd_controller.fast_law.FastLaw`) for the study's
+duration and computes the metrics with :func:`vsd_bag.metrics.segment_metrics` (the analysis
+the demo's bags get). Every trial builds
 fresh MuJoCo data (no solver warm start carried over from another trial), so the same trial
 gives the same numbers on any worker, in any order.
 
