@@ -247,7 +247,8 @@ class RayExecutor:
 
     def _check_nodes(self, timeout):
         """Every alive node imports the trial's code with the driver's MuJoCo and NumPy, and runs
-        the law compiled if the driver does (else numpy); one clear error naming the node otherwise. Returns {node id: its versions}."""
+        the law compiled if the driver does (else numpy); one clear error naming the node
+        otherwise. Returns {node id: its versions}."""
         import mujoco
         import numpy
         from ray.util.scheduling_strategies import NodeAffinitySchedulingStrategy
