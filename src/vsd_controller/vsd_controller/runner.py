@@ -15,6 +15,7 @@ import numpy as np
 from vsd_core import arm, euler, quaternion
 from vsd_core.kinematics import ArmModel
 from vsd_core.physics import Physics
+from vsd_controller import fast_law
 from vsd_controller.law import VsdLaw
 
 # Recorded per step: attribute of LawOutput -> its length ("n": one per joint of the arm).
@@ -79,7 +80,9 @@ def run(setpoints, duration, law=None, physics=None, q0=None, start_pose=None):
     ``setpoints``: :class:`Setpoint` list sorted by ``t``; the first must start at 0.
     Start at rest at ``q0`` (rad), else at the IK solution of ``start_pose = (x, xi)``
     seeded from ``home``, else at ``home``. ``law``/``physics`` default to the default
-    arm description and gains.
+    arm description and gains. ``law``: a :class:`VsdLaw` (the reference: each step's
+    :class:`LawOutput` copied field by field) or a :class:`vsd_controller.fast_law.FastLaw`
+    (each step evaluated into its buffer, the buffer's row logged whole): the same arrays.
     """
     setpoints = sorted(setpoints, key=lambda s: s.t)
     if not setpoints or setpoints[0].t != 0.0:
@@ -108,37 +111,82 @@ def run(setpoints, duration, law=None, physics=None, q0=None, start_pose=None):
     arrays = {"t": np.zeros(rows), "q": np.zeros((rows, nv)), "qdot": np.zeros((rows, nv)),
               "applied_effort": np.zeros((rows, nv)), "segment": np.zeros(rows, dtype=np.int32),
               "saturated": np.zeros(rows, dtype=bool)}
-    vectors = {name: np.zeros((rows, nv if n == "n" else n)) for name, n in _VECTOR_FIELDS.items()}
-    scalars = {name: np.zeros(rows) for name in _SCALAR_FIELDS}
-    arrays.update(vectors)
-    arrays.update(scalars)
+    arrays.update({name: np.zeros((rows, nv if n == "n" else n)) for name, n in _VECTOR_FIELDS.items()})
+    arrays.update({name: np.zeros(rows) for name in _SCALAR_FIELDS})
 
+    # Step k's law and log: a FastLaw into its buffer, logged whole (split at the end), else
+    # the reference's LawOutput copied field by field; each returns the torque to apply.
+    law_step, finish = (_fast_steps if _is_fast(law) else _reference_steps)(law, arrays, rows)
     data = physics.data
     t_log, q_log, qdot_log = arrays["t"], arrays["q"], arrays["qdot"]
-    effort_log, segment_log, saturated_log = arrays["applied_effort"], arrays["segment"], arrays["saturated"]
-    vector_items = tuple(vectors.items())
-    scalar_items = tuple(scalars.items())
+    effort_log, segment_log = arrays["applied_effort"], arrays["segment"]
     segment = 0
     x_d, xi_d = targets[0]
-    compute = law.compute
     for k in range(rows):
         while segment + 1 < len(switch_ns) and k * dt_ns >= switch_ns[segment + 1]:
             segment += 1
             x_d, xi_d = targets[segment]
-        out = compute(data.qpos, data.qvel, x_d, xi_d)
+        tau = law_step(k, data.qpos, data.qvel, x_d, xi_d)
         t_log[k] = data.time
         q_log[k] = data.qpos
         qdot_log[k] = data.qvel
         segment_log[k] = segment
-        saturated_log[k] = out.saturated
-        for name, log in vector_items:
-            log[k] = getattr(out, name)
-        for name, log in scalar_items:
-            log[k] = getattr(out, name)
         if k < n_steps:
-            physics.step(out.tau)      # Eq. (24): the law, Eq. (22), into the arm, Eq. (23)
+            physics.step(tau)          # Eq. (24): the law, Eq. (22), into the arm, Eq. (23)
             effort_log[k] = data.actuator_force
+    finish()
     return RunResult(arrays, setpoints, dt, q0)
+
+
+def _is_fast(law):
+    """True for a law that evaluates into one buffer (:class:`vsd_controller.fast_law.FastLaw`)."""
+    return callable(getattr(law, "evaluate", None)) and isinstance(getattr(law, "out", None), np.ndarray)
+
+
+def _reference_steps(law, arrays, rows):
+    """``(step, finish)`` of :func:`run` for a :class:`VsdLaw`: each step's :class:`LawOutput`
+    copied field by field into ``arrays``."""
+    saturated_log = arrays["saturated"]
+    items = tuple((name, arrays[name]) for name in (*_VECTOR_FIELDS, *_SCALAR_FIELDS))
+    compute = law.compute
+
+    def step(k, q, qdot, x_d, xi_d):
+        out = compute(q, qdot, x_d, xi_d)
+        saturated_log[k] = out.saturated
+        for name, log in items:
+            log[k] = getattr(out, name)
+        return out.tau
+
+    return step, lambda: None
+
+
+def _fast_steps(law, arrays, rows):
+    """``(step, finish)`` of :func:`run` for a :class:`FastLaw`: each step's whole buffer
+    (:data:`fast_law.FIELDS`) is one row of a (rows, len(out)) log, split into ``arrays``'
+    named columns at the end (the same columns, shapes and dtypes as the reference's)."""
+    parts = fast_law.slices(law.n_joints)
+    width = law.out.size
+    if max(s.stop for s in parts.values()) != width:
+        raise ValueError(f"the law's buffer has {width} values, fast_law.FIELDS lays out "
+                         f"{max(s.stop for s in parts.values())}")
+    log = np.zeros((rows, width))
+    tau = parts["tau"]
+    evaluate = law.evaluate
+
+    def step(k, q, qdot, x_d, xi_d):
+        out = evaluate(q, qdot, x_d, xi_d)
+        log[k] = out
+        return out[tau]                # a view, read by physics.step before the next evaluate
+
+    def finish():
+        # The buffer's columns into the named arrays (copies: each its own contiguous array).
+        arrays["saturated"][:] = log[:, parts["saturated"].start] != 0.0
+        for name in _VECTOR_FIELDS:
+            arrays[name][:] = log[:, parts[name]]
+        for name in _SCALAR_FIELDS:
+            arrays[name][:] = log[:, parts[name].start]
+
+    return step, finish
 
 
 def settling_time(result, segment=0, tol_p=1e-3, tol_o=math.radians(0.1)):
