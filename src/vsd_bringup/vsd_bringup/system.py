@@ -15,8 +15,10 @@ import sys
 import time
 
 import rclpy
+from rclpy.clock import Clock, ClockType
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
+from rclpy.task import Future
 
 from vsd_controller.controller_node import ControllerNode
 from vsd_controller.goal_node import GoalNode
@@ -25,6 +27,7 @@ from vsd_ros.run import make_executor as events_executor
 from vsd_sim.sim_node import SimNode
 
 EXECUTORS = ('events', 'single')
+CHECK_PERIOD = 0.05    # s of wall time: how often run_until looks at its timeouts and a stop
 
 
 def make_executor(kind, context):
@@ -104,25 +107,58 @@ class System:
         """Spin until sim time reaches `t_end` s; raise TimeoutError after `timeout` s wall,
         or after `stall_timeout` s wall without sim time advancing, with what the nodes saw.
 
-        `progress(sim_time)` is called about every 0.5 s of wall time if given.
+        `progress(sim_time)` is called about every 0.5 s of wall time if given. The run ends
+        right after the sim publishes its state at `t_end` (where a check after every executor
+        turn would end it, without a Python turn per event: the EventsExecutor dispatches in C++
+        inside spin_until_future_complete); the wall-time rules, `progress` and a stop request
+        are looked at by a steady timer every CHECK_PERIOD s.
         """
-        deadline = time.monotonic() + timeout
-        next_report = time.monotonic()
-        last_t, last_change = self.sim.physics.time, time.monotonic()
-        while self.sim.physics.time < t_end - 1e-12:
-            now = time.monotonic()
-            if now > deadline:
-                raise TimeoutError(f'sim time {self.sim.physics.time:.3f} s < {t_end} s after {timeout} s wall; '
-                                   + self.diagnosis())
-            if self.sim.physics.time != last_t:
-                last_t, last_change = self.sim.physics.time, now
-            elif stall_timeout is not None and now - last_change > stall_timeout:
-                raise TimeoutError(f'sim time stuck at t = {last_t:.3f} s for {stall_timeout:g} s wall; '
-                                   + self.diagnosis())
-            if progress is not None and now >= next_report:
-                progress(self.sim.physics.time)
-                next_report = now + 0.5
-            self.spin_once()
+        if self.stop:
+            raise KeyboardInterrupt('stop requested')
+        done, failure = Future(), []
+        now = time.monotonic()
+        deadline, report = now + timeout, [now]
+        last = [self.sim.physics.time, now]        # sim time, when it last changed (wall)
+        previous = self.sim.on_state_published
+
+        def reached():
+            return self.sim.physics.time >= t_end - 1e-12
+
+        def published(ns):
+            if previous is not None:
+                previous(ns)
+            if reached() and not done.done():
+                done.set_result(True)
+
+        def check():
+            now, t = time.monotonic(), self.sim.physics.time
+            if t != last[0]:
+                last[:] = [t, now]
+            if self.stop:
+                failure.append(KeyboardInterrupt('stop requested'))
+            elif now > deadline:
+                failure.append(TimeoutError(f'sim time {t:.3f} s < {t_end} s after {timeout} s wall; '
+                                            + self.diagnosis()))
+            elif stall_timeout is not None and now - last[1] > stall_timeout:
+                failure.append(TimeoutError(f'sim time stuck at t = {last[0]:.3f} s for {stall_timeout:g} s wall; '
+                                            + self.diagnosis()))
+            elif progress is not None and now >= report[0]:
+                progress(t)
+                report[0] = now + 0.5
+            if (failure or reached()) and not done.done():
+                done.set_result(not failure)
+
+        self.sim.on_state_published = published
+        timer = self.sim.create_timer(CHECK_PERIOD, check, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        try:
+            check()
+            while not done.done():     # with no timeout it busy-waits (rclpy 7.1.6): 1 s turns
+                self.executor.spin_until_future_complete(done, timeout_sec=1.0)
+        finally:
+            self.sim.destroy_timer(timer)
+            self.sim.on_state_published = previous
+        if failure:
+            raise failure[0]
         if progress is not None:
             progress(self.sim.physics.time)
 
