@@ -72,9 +72,9 @@ def measure(trials=40, duration=2.0, workers=2, big=100_000, big_duration=4.0):
     return {
         'study_trials': trials, 'study_trial_duration_s': duration, 'study_workers': used,
         'study_trials_per_s': {'serial': round(trials / serial_s, 2), 'ray': round(trials / ray_s, 2),
-                               'serial_reference': round(trials / reference_s, 2)},
+                               'serial_reference': None if reference_s is None else round(trials / reference_s, 2)},
         'study_ray_to_serial_ratio': round(serial_s / ray_s, 2),
-        'study_compiled_to_reference_ratio': round(reference_s / serial_s, 2),
+        'study_compiled_to_reference_ratio': None if reference_s is None else round(reference_s / serial_s, 2),
         'ray_startup_s': round(startup, 2),
         'study_trial_cost_s': round(cost, 4),
         'study_serial_equals_ray': same,
@@ -86,9 +86,12 @@ def measure(trials=40, duration=2.0, workers=2, big=100_000, big_duration=4.0):
 
 def _serial_reference(study, out):
     """Wall time (s) of the same serial study with the numpy reference law (VsdLaw) in every
-    trial instead of the compiled FastLaw (vsd_study.trial.LAW)."""
+    trial instead of the compiled FastLaw (vsd_study.trial.LAW); None in a tree whose study runs
+    the reference already (no trial.LAW: an older commit measured with --baseline)."""
     from vsd_controller.law import VsdLaw
     from vsd_study import execute, trial
+    if not hasattr(trial, 'LAW'):
+        return None
     compiled, trial.LAW = trial.LAW, VsdLaw
     try:
         t0 = time.perf_counter()
