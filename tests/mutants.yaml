@@ -1335,3 +1335,18 @@
   find: "or (setpoint is not self._sent and not moving))"
   replace: "or setpoint is not self._sent)"
   tests: [tests/test_goal_motion.py]
+
+# ---- the main loops on spin_until_future_complete (issue 21) ----------------------------------
+- id: spin-forever-ignores-stop
+  what: the executable's main loop never ends on SIGINT / SIGTERM (its stop check never completes the future)
+  file: src/vsd_ros/vsd_ros/run.py
+  find: "if (stop or not rclpy.ok(context=context)) and not done.done():"
+  replace: "if False and not done.done():"
+  tests: ["tests/test_signals.py::test_the_node_set_and_the_recorder_end_cleanly"]
+
+- id: run-until-ends-at-a-wall-check
+  what: System.run_until ends at its 50 ms wall-clock check instead of right after the state at t_end
+  file: src/vsd_bringup/vsd_bringup/system.py
+  find: "if reached() and not done.done():"
+  replace: "if False and not done.done():"
+  tests: ["tests/test_nodes.py::test_fig2_converges_in_one_process_with_production_yaml"]

@@ -61,8 +61,10 @@ def run_fig2(context, t_end, overrides=None, timeout=120.0):
 
 def test_fig2_converges_in_one_process_with_production_yaml(context):
     system, col = run_fig2(context, 5.0)
-    # Messages still in flight when the loop stopped are spun in, so none is missed below.
+    # run_until ends right after the state at t_end (not at its next wall-clock check)
     steps = system.sim.stats['steps']
+    assert (steps, round(system.sim_time, 9)) == (5000, 5.0)
+    # Messages still in flight when the loop stopped are spun in, so none is missed below.
     system.spin_until(lambda: len(col.msgs['controller/state']) >= steps, scaled(5.0))
     system.close()
     states = col.msgs['controller/state']

@@ -12,7 +12,11 @@ Signals: rclpy starts without its signal handlers and Ctrl-C / SIGTERM only ask 
 (`vsd_ros.signals`); the spin loop ends between two executor turns, never inside a callback.
 
 rclpy 7.1.6's EventsExecutor.spin() busy-waits without running callbacks in these wheels
-(observed here); spin_once() in a loop works, so that is the main loop.
+(observed here), as does spin_until_future_complete() without a timeout; with one it works and
+dispatches in C++ without returning to Python between events (a spin_once() loop does), so the
+main loop is that, in 1 s turns, on a future a 0.1 s steady timer completes when a stop is asked
+or the context shuts down: the timer's Python callback is also where a signal's Python handler
+gets to run while the loop waits.
 """
 import argparse
 import contextlib
@@ -23,8 +27,10 @@ import sys
 
 import rclpy
 import yaml
+from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.signals import SignalHandlerOptions
+from rclpy.task import Future
 
 from vsd_ros import params
 from vsd_ros.signals import STOP_DEADLINE, stop_on_signals
@@ -83,14 +89,29 @@ def absolute(name):
     return name if name.startswith('/') else f'/{name}'
 
 
+STOP_CHECK_PERIOD = 0.1     # s of wall time: how soon a stop request or a shutdown ends the spin
+
+
 def spin_forever(executor, context=None, stop=None):
     """Run `executor` until `stop` (a `vsd_ros.signals.StopRequest`: SIGINT/SIGTERM) is set,
-    or the context shuts down; each check falls between two executor turns."""
+    or the context shuts down; each check falls between two callbacks (a steady timer of the
+    executor's first node, every STOP_CHECK_PERIOD s)."""
+    nodes = list(executor.get_nodes())
+    done = Future()
+
+    def check():
+        if (stop or not rclpy.ok(context=context)) and not done.done():
+            done.set_result(True)
+    timer = nodes[0].create_timer(STOP_CHECK_PERIOD, check, clock=Clock(clock_type=ClockType.STEADY_TIME))
     try:
-        while rclpy.ok(context=context) and not stop:
-            executor.spin_once(timeout_sec=0.1)
+        check()
+        while not done.done():       # with no timeout it busy-waits (rclpy 7.1.6, seen here)
+            executor.spin_until_future_complete(done, timeout_sec=1.0)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    finally:
+        if rclpy.ok(context=context):
+            nodes[0].destroy_timer(timer)
 
 
 @contextlib.contextmanager
