@@ -1338,11 +1338,11 @@
 
 # ---- the main loops on spin_until_future_complete (issue 21) ----------------------------------
 - id: spin-forever-ignores-stop
-  what: the executable's main loop never ends on SIGINT / SIGTERM (its stop check never completes the future)
+  what: a process of several nodes (all_in_one) never ends on SIGINT / SIGTERM (its stop check never completes the future)
   file: src/vsd_ros/vsd_ros/run.py
   find: "if (stop or not rclpy.ok(context=context)) and not done.done():"
   replace: "if False and not done.done():"
-  tests: ["tests/test_signals.py::test_the_node_set_and_the_recorder_end_cleanly"]
+  tests: ["tests/test_signals.py::test_all_in_one_and_play_end_cleanly"]
 
 - id: run-until-ends-at-a-wall-check
   what: System.run_until ends at its 50 ms wall-clock check instead of right after the state at t_end

@@ -13,10 +13,10 @@ Signals: rclpy starts without its signal handlers and Ctrl-C / SIGTERM only ask 
 
 rclpy 7.1.6's EventsExecutor.spin() busy-waits without running callbacks in these wheels
 (observed here), as does spin_until_future_complete() without a timeout; with one it works and
-dispatches in C++ without returning to Python between events (a spin_once() loop does), so the
-main loop is that, in 1 s turns, on a future a 0.1 s steady timer completes when a stop is asked
-or the context shuts down: the timer's Python callback is also where a signal's Python handler
-gets to run while the loop waits.
+dispatches in C++ without returning to Python between events (a spin_once() loop does), so a
+process of several nodes spins that, in 1 s turns, on a future a 0.1 s steady timer completes
+when a stop is asked or the context shuts down (the timer's Python callback is also where a
+signal's Python handler gets to run while the loop waits); a one-node process spins spin_once().
 """
 import argparse
 import contextlib
@@ -94,9 +94,19 @@ STOP_CHECK_PERIOD = 0.1     # s of wall time: how soon a stop request or a shutd
 
 def spin_forever(executor, context=None, stop=None):
     """Run `executor` until `stop` (a `vsd_ros.signals.StopRequest`: SIGINT/SIGTERM) is set,
-    or the context shuts down; each check falls between two callbacks (a steady timer of the
-    executor's first node, every STOP_CHECK_PERIOD s)."""
+    or the context shuts down; each check falls between two callbacks. Several nodes on one
+    executor (all_in_one): on a future a steady timer of the first node completes (every
+    STOP_CHECK_PERIOD s), ~25 % more lockstep steps/s than spin_once turns (issue 21)."""
     nodes = list(executor.get_nodes())
+    if len(nodes) < 2:
+        # One node: spin_once turns, measured no slower (A/B in one session, issue 21: three
+        # processes in lockstep 3.4-3.8 k steps/s this way, 3.2-3.3 k on the future)
+        try:
+            while rclpy.ok(context=context) and not stop:
+                executor.spin_once(timeout_sec=STOP_CHECK_PERIOD)
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+        return
     done = Future()
 
     def check():
