@@ -177,6 +177,9 @@ _slowness = []
 def child_env():
     env = {k: v for k, v in os.environ.items() if k not in WORKSPACE_ENV}
     env['PYTHONDONTWRITEBYTECODE'] = '1'   # no stale bytecode of a mutant can outlive it
+    # Domain 101, outside the 1-100 a test session takes from its pid (conftest.py): a `make test`
+    # beside `make mutants` cannot hear a mutant's nodes (seen: a goal/status of another run)
+    env.setdefault('VSD_TEST_DOMAIN_ID', '101')
     if 'VSD_TEST_SLOWNESS' not in env:
         # The machine timed once (unmutated), not in every pytest run (~1 s each): the
         # tests' deadlines scale by it (tests/harness.py).

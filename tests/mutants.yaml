@@ -1350,3 +1350,10 @@
   find: "if reached() and not done.done():"
   replace: "if False and not done.done():"
   tests: ["tests/test_nodes.py::test_fig2_converges_in_one_process_with_production_yaml"]
+
+- id: foxglove-time-not-flushed
+  what: the Foxglove view never sends the sim time its 20 Hz throttle held back, so the app's clock stops short of the sim's after a fast run or a pause
+  file: src/vsd_viz/vsd_viz/foxglove_view.py
+  find: "if (self._clock_ns is not None and self._clock_ns != self._broadcast_ns"
+  replace: "if (False and self._clock_ns != self._broadcast_ns"
+  tests: ["tests/test_foxglove.py::test_client_gets_server_info_and_the_advertised_schemas"]

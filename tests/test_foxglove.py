@@ -166,8 +166,9 @@ def test_client_gets_server_info_and_the_advertised_schemas(served):
     assert 'MSG: geometry_msgs/TransformStamped' in by_topic['/tf']['schema']
     assert by_topic['/robot_description']['schemaName'] == 'std_msgs/msg/String'
     assert by_topic['/vsd/errors']['encoding'] == 'json'
-    # The server's clock is sim time (the run covers 0 to 0.6 s of it).
-    assert early.times and all(0 <= t <= 2 * 10**9 for t in early.times) and max(early.times) > 3 * 10**8
+    # The server's clock is sim time (the run covers 0 to 0.6 s of it) and ends where the sim
+    # stopped, however fast the run went (the last /clock a 20 Hz throttle held back goes out)
+    assert early.times and all(0 <= t <= 2 * 10**9 for t in early.times) and max(early.times) == 6 * 10**8
 
 
 def test_the_arm_reaches_the_client_where_fk_says(served):

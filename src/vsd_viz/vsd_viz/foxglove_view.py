@@ -35,6 +35,7 @@ from vsd_ros.run import run_node
 ERRORS_TOPIC = '/vsd/errors'
 STATE_TYPE = 'vsd_msgs/msg/ControllerState'
 UNLIMITED = ('/tf', '/tf_static', '/robot_description')   # never thinned by max_rate
+TIME_PERIOD = 0.05    # s of wall time between two broadcasts of sim time to the app (20 Hz)
 ERRORS_SCHEMA = {
     'type': 'object', 'title': 'vsd errors and energy (from controller/state)',
     'properties': {
@@ -96,6 +97,7 @@ class FoxgloveView(Node):
         self._last_sent = {}         # topic -> wall time of the last forwarded message
         self._clock_ns = None
         self._last_time_broadcast = 0.0
+        self._broadcast_ns = None    # the sim time the app was last told
         self._fox = foxglove.Context()   # private: several views in one process stay apart
         self.server = foxglove.start_server(
             name='vsd', host=self.p['host'], port=self.p['port'], context=self._fox,
@@ -105,6 +107,9 @@ class FoxgloveView(Node):
         self._errors = foxglove.Channel(ERRORS_TOPIC, schema=ERRORS_SCHEMA, context=self._fox)
         self.create_timer(self.p['discovery_period'], self.discover,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
+        # The newest sim time a throttled /clock held back, once the clock stops (a pause, the
+        # end of a run): the app's clock ends where the sim is, not up to 50 ms of wall before.
+        self.create_timer(TIME_PERIOD, self._flush_time, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.discover()
         self.get_logger().info(f"Foxglove WebSocket server on ws://{self.p['host']}:{self.port} "
                                '(Foxglove app: Open connection; layout: config/foxglove_layout.json)')
@@ -168,9 +173,18 @@ class FoxgloveView(Node):
     def _on_clock(self, data, now):
         sec = int.from_bytes(data[4:8], 'little', signed=True)
         self._clock_ns = sec * 1_000_000_000 + int.from_bytes(data[8:12], 'little')
-        if now - self._last_time_broadcast >= 0.05:      # the app's clock: sim time, 20 Hz
-            self._last_time_broadcast = now
-            self.server.broadcast_time(self._clock_ns)
+        if now - self._last_time_broadcast >= TIME_PERIOD:      # the app's clock: sim time, 20 Hz
+            self._broadcast_time(now)
+
+    def _broadcast_time(self, now):
+        self._last_time_broadcast, self._broadcast_ns = now, self._clock_ns
+        self.server.broadcast_time(self._clock_ns)
+
+    def _flush_time(self):
+        now = time.monotonic()
+        if (self._clock_ns is not None and self._clock_ns != self._broadcast_ns
+                and now - self._last_time_broadcast >= TIME_PERIOD):
+            self._broadcast_time(now)
 
     def _log_errors(self, data, log_time):
         from vsd_msgs.msg import ControllerState
