@@ -1270,8 +1270,8 @@
 - id: law-memory-only-with-limit
   what: the previous command kept only while the rate limit is on (turned on at run time, it starts from g(q), a torque step)
   file: src/vsd_controller/vsd_controller/law.py
-  find: "self.memory[1:], self.memory[0] = tau, 1.0"
-  replace: "if options.max_torque_rate: self.memory[1:], self.memory[0] = tau, 1.0"
+  find: "self.commanded(tau)"
+  replace: "if options.max_torque_rate: self.commanded(tau)"
   tests: [src/vsd_controller/test/test_safety.py]
 
 - id: fast-memory-only-with-limit

@@ -15,7 +15,6 @@ import sys
 import time
 
 import rclpy
-from rclpy.clock import Clock, ClockType
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.task import Future
@@ -23,7 +22,7 @@ from rclpy.task import Future
 from vsd_controller.controller_node import ControllerNode
 from vsd_controller.goal_node import GoalNode
 from vsd_ros import params
-from vsd_ros.run import make_executor as events_executor
+from vsd_ros.run import make_executor as events_executor, spin_until_done
 from vsd_sim.sim_node import SimNode
 
 EXECUTORS = ('events', 'single')
@@ -149,13 +148,9 @@ class System:
                 done.set_result(not failure)
 
         self.sim.on_state_published = published
-        timer = self.sim.create_timer(CHECK_PERIOD, check, clock=Clock(clock_type=ClockType.STEADY_TIME))
         try:
-            check()
-            while not done.done():     # with no timeout it busy-waits (rclpy 7.1.6): 1 s turns
-                self.executor.spin_until_future_complete(done, timeout_sec=1.0)
+            spin_until_done(self.executor, done, self.sim, check, CHECK_PERIOD)
         finally:
-            self.sim.destroy_timer(timer)
             self.sim.on_state_published = previous
         if failure:
             raise failure[0]

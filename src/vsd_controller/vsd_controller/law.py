@@ -575,7 +575,7 @@ class VsdLaw:
             tau = np.minimum(np.maximum(tau, -limits), limits)
         # The previous command, kept with the limit off too: turned on at run time
         # (continue_from), the limit starts from the command last sent, not from g(q).
-        self.memory[1:], self.memory[0] = tau, 1.0
+        self.commanded(tau)
 
         kinetic = terms.kinetic_energy(qdot)                 # Eq. (28), 1/2 qdot^T H qdot
         if options.max_position_error > 0.0:                # the saturated spring's potential

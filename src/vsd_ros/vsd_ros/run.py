@@ -112,16 +112,25 @@ def spin_forever(executor, context=None, stop=None):
     def check():
         if (stop or not rclpy.ok(context=context)) and not done.done():
             done.set_result(True)
-    timer = nodes[0].create_timer(STOP_CHECK_PERIOD, check, clock=Clock(clock_type=ClockType.STEADY_TIME))
     try:
-        check()
-        while not done.done():       # with no timeout it busy-waits (rclpy 7.1.6, seen here)
-            executor.spin_until_future_complete(done, timeout_sec=1.0)
+        spin_until_done(executor, done, nodes[0], check, STOP_CHECK_PERIOD)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+
+
+def spin_until_done(executor, done, node, check, period):
+    """Spin `executor` until the future `done` completes, dispatching in C++ between Python
+    callbacks; `check()` runs now and every `period` s of wall time (a steady timer of `node`)
+    and may complete it (a stop, a deadline). In 1 s turns: without a timeout rclpy 7.1.6's
+    EventsExecutor busy-waits (seen here). The timer goes with the call."""
+    timer = node.create_timer(period, check, clock=Clock(clock_type=ClockType.STEADY_TIME))
+    try:
+        check()
+        while not done.done():
+            executor.spin_until_future_complete(done, timeout_sec=1.0)
     finally:
-        if rclpy.ok(context=context):
-            nodes[0].destroy_timer(timer)
+        if node.context.ok():            # after a shutdown the timer went with the context
+            node.destroy_timer(timer)
 
 
 @contextlib.contextmanager
